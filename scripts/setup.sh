@@ -51,6 +51,17 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$venv/.exo-stamp" 2>/dev/null)" != "
   stamp_of > "$venv/.exo-stamp"
 fi
 
+# The report page test (tests/exo_bringup/test_report_browser.py) opens report.html in Debian's
+# headless Chromium.
+if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then
+  command -v apt-get >/dev/null 2>&1 || {
+    echo "setup: /usr/bin/chromium or /usr/bin/chromedriver is missing and there is no apt-get: install Debian's chromium and chromium-driver" >&2; exit 1; }
+  log "installing Debian's chromium and chromium-driver (apt-get, log: $venv/apt-install.log)"
+  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+      --no-install-recommends chromium chromium-driver; } > "$venv/apt-install.log" 2>&1 || {
+    echo "setup: apt-get install chromium chromium-driver failed (needs root; see $venv/apt-install.log)" >&2; exit 1; }
+fi
+
 log "building the workspace (colcon build --symlink-install)"
 (
   # shellcheck disable=SC1091
