@@ -25,6 +25,7 @@ from exo_control import experiment
 from exo_control.bag import open_bag
 from exo_description import interfaces as itf
 from exo_description.model import ACTUATED_JOINTS
+from exo_description.scenario import load_scenario
 from exo_gait.gait import BaseGait, GaitReference, ModeSwitch, load_gait_config
 
 pytestmark = pytest.mark.integration
@@ -116,7 +117,8 @@ def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
     # runs until stopped (SIGINT below), and step 0 waits for this observer: the intention's
     # timing never races the end of the run or the observer's discovery
     graph = launch('controller:=mfc', 'wait_for:=test_observer')
-    switch_length = load_gait_config()[1]['transient']
+    gait_file = load_scenario().gait_path  # the launch's default scenario's gait
+    switch_length = load_gait_config(gait_file)[1]['transient']
     try:
         graph.wait_for_line(r'discovery complete: simulation starts')
 
@@ -151,7 +153,7 @@ def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
     assert sent_at <= received <= ts <= received + 0.1
     assert [m.data for m in obs.get(itf.MODE_TOPIC)] == ['slow', 'transition', 'fast']
     # the published reference is eqs. (25)-(26) with that Ts, and the base gait before it
-    params, switch = load_gait_config()
+    params, switch = load_gait_config(gait_file)
     base = BaseGait(params)
     expected = GaitReference(base, ModeSwitch(switch_time=ts, **switch))
     checked = 0

@@ -133,6 +133,9 @@ def test_bag_folder_layout_and_metadata(graph):
     assert set(PER_STEP) <= set(counts)
     with open_bag(out) as reader:
         assert {name: t.count for name, t in reader.topics.items()} == counts
+        # the launch passes the run's scenario and law to the recorder
+        assert reader.custom_data == {'scenario': 'rehab', 'controller': 'mfanftsmc'}
+    assert info['custom_data'] == {'scenario': 'rehab', 'controller': 'mfanftsmc'}
 
 
 def test_counts_stamps_and_nothing_lost(graph, graph_messages):

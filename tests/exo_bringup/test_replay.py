@@ -385,3 +385,35 @@ def test_controller_process_start_up_error_is_relayed(experiment_bag, tmp_path, 
     assert line.startswith('replay: error: the controller process exited with code 2 before '
                            'it was ready: '), line
     assert 'no_gains.yaml' in line
+
+
+def _tagged_bag(path, custom):
+    from std_msgs.msg import String
+    with BagWriter(str(path)) as writer:
+        writer.add_topic('/chatter', 'std_msgs/msg/String')
+        writer.write_message('/chatter', String(data='x'), 1)
+        for key, value in custom.items():
+            writer.set_custom_data(key, value)
+    return path
+
+
+def test_law_and_scenario_come_from_the_bag_unless_given(tmp_path, capsys):
+    tagged = _tagged_bag(tmp_path / 'tagged', {'scenario': 'paper', 'controller': 'mfc'})
+    law, scenario = replay.recorded_setup(tagged, None, None)
+    assert (law, scenario.name) == ('mfc', 'paper')
+    assert 'replaying mfc in the paper scenario' in capsys.readouterr().err
+    law, scenario = replay.recorded_setup(tagged, 'tde2', 'rehab')
+    assert (law, scenario.name) == ('tde2', 'rehab')
+    plain = _tagged_bag(tmp_path / 'plain', {})
+    law, scenario = replay.recorded_setup(plain, None, None)
+    assert (law, scenario.name) == ('mfanftsmc', 'rehab')
+    assert '(the bag does not name one)' in capsys.readouterr().err
+    alien = _tagged_bag(tmp_path / 'alien', {'controller': 'pid', 'scenario': 'moon'})
+    with pytest.raises(replay.ReplayError, match="law 'pid', which is not installed"):
+        replay.recorded_setup(alien, None, None)
+    with pytest.raises(replay.ReplayError, match="unknown scenario 'moon'"):
+        replay.recorded_setup(alien, 'mfc', None)
+    with pytest.raises(replay.ReplayError, match=r"--scenario: unknown scenario 'mars'"):
+        replay.parse_args([str(tagged), '--scenario', 'mars'])
+    with pytest.raises(replay.ReplayError, match='use --scenario instead'):
+        replay.parse_args([str(tagged), '--ros-args', '-p', 'scenario:=paper'])

@@ -71,7 +71,7 @@ def _rows(k, amp, seed_phase):
 
 def write_bag(path, *, steps=STEPS, amp=0.02, phase=0.0, names=ALL_JOINTS, modes=True,
               joints=ACTUATED_JOINTS, label=LABEL, width=len(FIELDS), switch_steps=(100, 200),
-              jitter=False):
+              jitter=False, custom_data=None):
     """A graph-like bag: /clock, /joint_states, effort_command and controller_state of
     ``joints``, and (``modes``) /gait/mode slow -> transition -> fast at ``switch_steps``.
 
@@ -80,6 +80,8 @@ def write_bag(path, *, steps=STEPS, amp=0.02, phase=0.0, names=ALL_JOINTS, modes
     """
     rng = np.random.default_rng(7)
     with BagWriter(str(path), compression='zstd') as w:
+        for key, value in (custom_data or {}).items():
+            w.set_custom_data(key, value)
         w.add_topic('/clock', 'rosgraph_msgs/msg/Clock')
         w.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
         if modes:
@@ -356,6 +358,27 @@ def test_labels_and_bare_mcap(tmp_path, capsys):
         report._labelled_bags(['x=P'], ['A'])
     code, _, err = run_report([bare, bare, '--out', tmp_path / 'o3'], capsys)
     assert_one_line_error(code, err, 'same label')
+
+
+def test_scenario_from_the_bags_metadata(tmp_path, capsys):
+    rehab = write_bag(tmp_path / 'r', steps=40,
+                      custom_data={'scenario': 'rehab', 'controller': 'mfc'})
+    paper = write_bag(tmp_path / 'p', steps=40, custom_data={'scenario': 'paper'})
+    plain = write_bag(tmp_path / 'n', steps=40)
+    code, _, _ = run_report([rehab, '--out', tmp_path / 'o1', '--quiet'], capsys)
+    assert code == 0
+    doc = json.loads((tmp_path / 'o1' / 'metrics.json').read_text())
+    assert doc['scenario'] == 'rehab'
+    assert doc['bags']['r']['scenario'] == 'rehab' and doc['bags']['r']['controller'] == 'mfc'
+    page = (tmp_path / 'o1' / 'report.html').read_text()
+    assert 'Scenario: <b>rehab</b>' in page
+    code, _, _ = run_report([rehab, paper, plain, '--out', tmp_path / 'o2', '--quiet'], capsys)
+    assert code == 0
+    doc = json.loads((tmp_path / 'o2' / 'metrics.json').read_text())
+    assert doc['scenario'] == ['paper', 'rehab']
+    assert doc['bags']['n']['scenario'] is None and doc['bags']['p']['controller'] is None
+    assert 'Scenario: <b>mixed: paper, rehab</b>' in \
+        (tmp_path / 'o2' / 'report.html').read_text()
 
 
 def test_existing_output_needs_overwrite(tmp_path, capsys):

@@ -261,6 +261,32 @@ def test_rosbags_reads_folder_and_bare_file(tmp_path, compression):
         assert js.position.tolist() == [0.042, -0.084] and js.header.stamp.nanosec == 42_000_000
 
 
+def test_custom_data_round_trip_in_record_and_metadata_yaml(tmp_path):
+    from rosbags.highlevel import AnyReader
+    with BagWriter(tmp_path / 'run') as writer:
+        writer.add_topic('/chatter', 'std_msgs/msg/String')
+        writer.write_message('/chatter', String(data='x'), 5)
+        writer.set_custom_data('scenario', 'rehab')
+        writer.set_custom_data('note', 'two words: yes')
+        with pytest.raises(BagError):
+            writer.set_custom_data('', 'empty key')
+    meta = yaml.safe_load((tmp_path / 'run' / 'metadata.yaml').read_text())
+    assert meta['rosbag2_bagfile_information']['custom_data'] == \
+        {'scenario': 'rehab', 'note': 'two words: yes'}
+    with open_bag(tmp_path / 'run') as reader:
+        assert reader.custom_data == {'scenario': 'rehab', 'note': 'two words: yes'}
+    # the bare file alone (no metadata.yaml) keeps it in its rosbag2 metadata record
+    with open_bag(tmp_path / 'run' / 'run_0.mcap') as reader:
+        assert reader.custom_data['scenario'] == 'rehab'
+    with AnyReader([tmp_path / 'run']) as reader:  # an independent reader still opens it
+        assert [c.topic for c in reader.connections] == ['/chatter']
+    # a bag without custom data
+    with BagWriter(tmp_path / 'plain') as writer:
+        writer.add_topic('/chatter', 'std_msgs/msg/String')
+    with open_bag(tmp_path / 'plain') as reader:
+        assert reader.custom_data == {}
+
+
 def test_reader_topics_counts_stamps_and_decoded(tmp_path):
     expected, _ = _write_sample(tmp_path / 'run')
     with open_bag(tmp_path / 'run') as reader:

@@ -30,6 +30,10 @@ def short_run(tmp_path_factory):
 def test_outputs_and_metric_keys(short_run):
     metrics = json.loads((short_run / 'metrics.json').read_text())
     assert metrics['controller'] == 'mfanftsmc'
+    assert metrics['scenario'] == 'rehab'  # the default scenario, recorded
+    assert metrics['gains_file'].endswith('tuned/rehab/mfanftsmc.yaml')
+    with open_bag(short_run / 'run.mcap') as reader:
+        assert reader.custom_data == {'scenario': 'rehab', 'controller': 'mfanftsmc'}
     assert metrics['duration_s'] == 0.3 and metrics['switch_at_s'] == 0.1
     assert set(metrics['joints']) == set(ACTUATED_JOINTS)
     for m in metrics['joints'].values():
@@ -111,6 +115,8 @@ def test_runs_are_deterministic(tmp_path):
     (['--controller', 'pid'], '--controller'),
     (['--duration', '-1'], '--duration'),
     (['--switch-at', '-2'], '--switch-at'),
+    (['--scenario', 'moon'], "--scenario: unknown scenario 'moon' (known: paper, rehab)"),
+    (['--gains', 'missing.yaml'], 'missing.yaml'),
 ])
 def test_bad_arguments_exit_2(tmp_path, capsys, args, word):
     code = experiment.main(args + ['--out', str(tmp_path / 'o'), '--quiet'])
@@ -131,6 +137,28 @@ def test_unwritable_and_existing_out(tmp_path, capsys):
     assert 'exists' in capsys.readouterr().err
     assert experiment.main(['--out', str(out), '--duration', '0.01', '--quiet',
                             '--overwrite']) == 0
+
+
+def test_scenario_chooses_gait_drives_and_gains(tmp_path):
+    from exo_description.scenario import load_scenario, table3_gains_path
+    paper = experiment.Experiment(controller='mfc', scenario='paper', duration=0.01)
+    rehab = experiment.Experiment(controller='mfc', duration=0.01)
+    with paper, rehab:
+        assert paper.scenario.name == 'paper' and rehab.scenario.name == 'rehab'
+        assert paper.gains_path == table3_gains_path()
+        assert paper.gait.base.period == 0.6 and rehab.gait.base.period == 2.4
+        assert paper.plant.actuators.drives['left_hip_fe'].viscous == 120.0
+        assert rehab.plant.actuators.drives['left_hip_fe'].viscous == 20.0
+    # a single piece overrides the scenario's: the paper's drives under the rehab gait
+    mixed = experiment.Experiment(controller='mfc', duration=0.01,
+                                  actuator_config=load_scenario('paper').actuators_path)
+    with mixed:
+        assert mixed.gait.base.period == 2.4
+        assert mixed.plant.actuators.drives['left_hip_fe'].viscous == 120.0
+    code = experiment.main(['--controller', 'mfc', '--scenario', 'paper', '--duration', '0.02',
+                            '--out', str(tmp_path / 'p'), '--quiet'])
+    assert code == 0
+    assert json.loads((tmp_path / 'p' / 'metrics.json').read_text())['scenario'] == 'paper'
 
 
 def test_executable_usage_error_is_one_line(tmp_path):

@@ -14,9 +14,11 @@ from exo_gait.gait import (BaseGait, GaitParameters, GaitReference, ModeSwitch,
 DT = 1e-3
 
 
-@pytest.fixture(scope='module')
-def config():
-    return load_gait_config()
+@pytest.fixture(scope='module', params=['paper', 'rehab'])
+def config(request):
+    """Each scenario's gait (the paper's ~1 m/s gait and the rehabilitation-speed one)."""
+    from exo_description.scenario import load_scenario
+    return load_gait_config(load_scenario(request.param).gait_path)
 
 
 @pytest.fixture(scope='module')

@@ -48,7 +48,9 @@ def test_noise_on_published_states_and_lockstep_stays_deterministic(ros_domain_i
     assert list(msg0.name) == list(ALL_JOINTS)
     # The plant starts exactly at the reference at t = 0 (passive joints at rest, 0), so
     # state 0's noise is what the published message adds to it: the generator's first draw.
-    ref0 = GaitReference(BaseGait(load_gait_config()[0])).evaluate(0.0)
+    # (the launch's default scenario's gait)
+    from exo_description.scenario import load_scenario
+    ref0 = GaitReference(BaseGait(load_gait_config(load_scenario().gait_path)[0])).evaluate(0.0)
     ref_q = dict(zip(ACTUATED_JOINTS, ref0.position))
     ref_v = dict(zip(ACTUATED_JOINTS, ref0.velocity))
     true_q = [ref_q.get(j, 0.0) for j in ALL_JOINTS]

@@ -1,9 +1,19 @@
 import os
-from glob import glob
 
 from setuptools import find_packages, setup
 
 package_name = 'exo_control'
+
+
+def _tree(folder):
+    """data_files entries installing ``folder`` with its sub-folders."""
+    out = []
+    for dirpath, _, files in sorted(os.walk(folder)):
+        if files:
+            out.append((os.path.join('share', package_name, dirpath),
+                        sorted(os.path.join(dirpath, f) for f in files)))
+    return out
+
 
 setup(
     name=package_name,
@@ -12,8 +22,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        (os.path.join('share', package_name, 'config'), sorted(glob('config/*'))),
-    ],
+    ] + _tree('config'),
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='exo team',
@@ -24,6 +33,7 @@ setup(
         'console_scripts': [
             'experiment = exo_control.experiment:main',
             'mfanftsmc_node = exo_control.controller_node:main',
+            'tune = exo_control.tune:main',
         ],
         'exo_control.controllers': [
             'mfc = exo_control.laws:MFC',

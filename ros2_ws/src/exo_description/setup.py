@@ -5,6 +5,17 @@ from setuptools import find_packages, setup
 
 package_name = 'exo_description'
 
+
+def _tree(folder):
+    """data_files entries installing ``folder`` with its sub-folders."""
+    out = []
+    for dirpath, _, files in sorted(os.walk(folder)):
+        if files:
+            out.append((os.path.join('share', package_name, dirpath),
+                        sorted(os.path.join(dirpath, f) for f in files)))
+    return out
+
+
 setup(
     name=package_name,
     version='0.1.0',
@@ -13,8 +24,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         (os.path.join('share', package_name, 'urdf'), sorted(glob('urdf/*'))),
-        (os.path.join('share', package_name, 'config'), sorted(glob('config/*'))),
-    ],
+    ] + _tree('config'),
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='exo team',

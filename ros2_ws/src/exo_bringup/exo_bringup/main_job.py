@@ -1,6 +1,7 @@
 """The main job: the paper scenario on the lockstep ROS graph, with a real intention message.
 
-``main_job [--controller NAME] [--duration 8] [--intention-at 4] [--out DIR] [--no-record]``
+``main_job [--controller NAME] [--scenario rehab|paper] [--gains FILE] [--duration 8]
+[--intention-at 4] [--out DIR] [--no-record]``
 
 1. starts ``ros2 launch exo_bringup exo.launch.yaml`` (lockstep, ``duration``) with this job's
    own node as an observer the simulator waits for; the observer lets step 0 go only once the
@@ -46,6 +47,10 @@ _SWITCH_LINE = 'switch to fast mode scheduled at t = '
 def _parser():
     p = argparse.ArgumentParser(prog='main_job', description=__doc__.splitlines()[0])
     p.add_argument('--controller', default='mfanftsmc')
+    p.add_argument('--scenario', default=None,
+                   help='scenario: rehab (default) or paper (gait, drives, gains)')
+    p.add_argument('--gains', default=None,
+                   help="controller gains YAML (default: the scenario's gains of the law)")
     p.add_argument('--duration', type=float, default=8.0, help='sim seconds (default 8)')
     p.add_argument('--intention-at', type=float, default=4.0,
                    help='sim time of the "fast" intention message (default 4)')
@@ -64,6 +69,7 @@ def _stderr(prefix: str) -> Callable[[str], None]:
 
 def launch_command(*, controller: str, duration: float, layout: str = 'composed',
                    observer: str = OBSERVER, bag: Optional[os.PathLike] = None,
+                   scenario: Optional[str] = None, gains: Optional[os.PathLike] = None,
                    extra: Sequence[str] = ()) -> List[str]:
     """The ``ros2 launch exo_bringup exo.launch.yaml ...`` command of one lockstep run.
 
@@ -79,12 +85,20 @@ def launch_command(*, controller: str, duration: float, layout: str = 'composed'
         Node name the simulator's step 0 waits for (``wait_for``): :func:`run_graph`'s node.
     bag : path, optional
         Record every topic into this bag folder (``record:=true bag:=...``).
+    scenario : str, optional
+        ``scenario:=`` (default: the launch's, rehab).
+    gains : path, optional
+        ``gains_file:=`` (default: the scenario's gains of the law).
     extra : sequence of str
         More ``name:=value`` launch arguments (e.g. ``body_mass:=52.5``).
     """
     cmd = ['ros2', 'launch', 'exo_bringup', 'exo.launch.yaml', f'duration:={duration}',
            f'controller:={controller}', f'layout:={layout}', 'mode:=lockstep',
            f'wait_for:={observer}']
+    if scenario:
+        cmd.append(f'scenario:={scenario}')
+    if gains:
+        cmd.append(f'gains_file:={gains}')
     if bag is not None:
         cmd += ['record:=true', f'bag:={bag}']
     return cmd + list(extra)
@@ -276,6 +290,21 @@ def main(args=None) -> int:
     if ns.duration <= 0 or ns.intention_at < 0:
         print('main_job: error: --duration must be > 0 and --intention-at >= 0', file=sys.stderr)
         return 2
+    from exo_control.gains import GainsError, gains_for, load_gains
+    from exo_control.laws import controller_names
+    from exo_description.scenario import ScenarioError, load_scenario
+    if ns.controller not in controller_names():
+        print(f'main_job: error: --controller: unknown law {ns.controller!r} (known: '
+              f'{", ".join(controller_names())})', file=sys.stderr)
+        return 2
+    try:
+        scenario = load_scenario(ns.scenario)
+        gains_path = Path(ns.gains) if ns.gains else scenario.gains_path(ns.controller)
+        table = load_gains(gains_path)
+    except (ScenarioError, GainsError) as exc:
+        print(f'main_job: error: {"--gains" if ns.gains else "--scenario"}: {exc}',
+              file=sys.stderr)
+        return 2
     stamp = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
     out = Path(ns.out or os.path.join('runs', f'main_{stamp}'))
     if out.exists() and any(out.iterdir()):
@@ -287,13 +316,13 @@ def main(args=None) -> int:
     import rclpy
 
     from exo_control.experiment import summary_table
-    from exo_control.gains import gains_for, load_gains
     from exo_control.laws import FIELDS
     from exo_control.metrics import run_metrics
     from exo_description.model import ACTUATED_JOINTS
 
     cmd = launch_command(controller=ns.controller, duration=ns.duration, layout=ns.layout,
-                         bag=out / 'bag' if ns.record else None)
+                         bag=out / 'bag' if ns.record else None, scenario=scenario.name,
+                         gains=gains_path if ns.gains else None)
     log_path = out / 'launch.log'
     print(f'main_job: {" ".join(cmd)}  (log: {log_path})', file=sys.stderr)
     rclpy.init()
@@ -316,11 +345,12 @@ def main(args=None) -> int:
               f'{int(round(ns.duration * 1000))}', file=sys.stderr)
         return 1
     records = {j: np.array(r[:n]) for j, r in rows.items()}
-    table = load_gains()
     tau_max = {j: gains_for(ns.controller, j, table).tau_max for j in ACTUATED_JOINTS}
     body = run_metrics(records, 1e-3, field_names=FIELDS, tau_max=tau_max)
     switch = switch_time_from_log(log_path)
-    metrics = {'controller': ns.controller, 'duration_s': ns.duration, 'switch_at_s': switch,
+    metrics = {'controller': ns.controller, 'scenario': scenario.name,
+               'gains_file': os.fspath(gains_path), 'duration_s': ns.duration,
+               'switch_at_s': switch,
                'steps': n, 'dt_s': 1e-3, 'joints': body['joints'], 'feet': body['feet'],
                'wall_s': wall, 'rtf': ns.duration / wall, 'source': 'ros2 graph (lockstep)'}
     (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n')

@@ -131,6 +131,7 @@ class Recorder(Node):
         self.declare_parameter('fail_on_loss', False)
         self.declare_parameter('discovery_period', DEFAULT_DISCOVERY_PERIOD)
         self.declare_parameter('flush_period', DEFAULT_FLUSH_PERIOD)
+        self.declare_parameter('custom_data', Parameter.Type.STRING_ARRAY)
         output = self.get_parameter('output').value or default_output()
         try:
             topics = list(self.get_parameter('topics').value or [])
@@ -143,8 +144,20 @@ class Recorder(Node):
         self._wanted = {t if t.startswith('/') else '/' + t for t in topics} or None
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
         self.output = output
+        try:
+            custom = list(self.get_parameter('custom_data').value or [])
+        except ParameterUninitializedException:
+            custom = []
+        custom_data = {}
+        for item in custom:
+            key, sep, value = str(item).partition('=')
+            if not sep or not key.strip():
+                raise ValueError(f'parameter custom_data: {item!r} is not KEY=VALUE')
+            custom_data[key.strip()] = value.strip()
         self._writer = BagWriter(output, compression=compression,
                                  overwrite=bool(self.get_parameter('overwrite').value))
+        for key, value in custom_data.items():  # the bag's rosbag2 custom_data (e.g. scenario)
+            self._writer.set_custom_data(key, value)
         self._subs: Dict[str, object] = {}
         self._losses: Dict[str, LossCounter] = {}
         self._skipped: Dict[str, str] = {}

@@ -157,7 +157,7 @@ def _check_type(path: str, topics: dict, topic: str, type_name: str) -> None:
 
 def load_recording(path, *, joints: Optional[Sequence[str]] = None,
                    controller: str = 'mfanftsmc',
-                   switch_at: Optional[float] = None) -> Recording:
+                   switch_at: Optional[float] = None, gait_config=None) -> Recording:
     """Read the steps, the recorded efforts and the reference of a bag.
 
     Parameters
@@ -172,6 +172,8 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
     switch_at : float, optional
         Regenerate the reference with exo_gait and this switch time (s; negative: no switch);
         only for bags without ``/gait/reference``.
+    gait_config : path, optional
+        The gait YAML of that regeneration (the scenario's gait; default exo_gait's own).
 
     Returns
     -------
@@ -298,7 +300,8 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
         if mode == 'controller_state':
             recording.chunks = _rebuilt_chunks(path, selected, stamps, rows)
         else:
-            recording.chunks = _regenerated_chunks(path, selected, stamps, rows, switch_at)
+            recording.chunks = _regenerated_chunks(path, selected, stamps, rows, switch_at,
+                                                   gait_config)
     _check_coverage(path, recording)
     return recording
 
@@ -385,13 +388,14 @@ def _rebuilt_chunks(path, joints, stamps, rows) -> List[Tuple[int, int, object]]
     return out
 
 
-def _regenerated_chunks(path, joints, stamps, rows, switch_at) -> List[Tuple[int, int, object]]:
+def _regenerated_chunks(path, joints, stamps, rows, switch_at,
+                        gait_config=None) -> List[Tuple[int, int, object]]:
     from exo_control.experiment import build_gait
     from exo_gait.chunks import chunk_from_reference
     from exo_gait.messages import chunk_to_msg
     step = _uniform_step(path, stamps)
     try:
-        gait = build_gait(None if switch_at < 0 else switch_at)
+        gait = build_gait(None if switch_at < 0 else switch_at, gait_config=gait_config)
     except ValueError as err:
         raise ReplayError(f'--switch-at {switch_at:g}: {err}') from None
     columns = [ACTUATED_JOINTS.index(j) for j in joints]
@@ -439,7 +443,7 @@ def _check_coverage(path: str, recording: Recording) -> None:
 # --------------------------------------------------------------------------------------------
 
 def controller_command(controller: str, joints: Sequence[str],
-                       ros_args: Sequence[str] = ()) -> List[str]:
+                       ros_args: Sequence[str] = (), scenario: Optional[str] = None) -> List[str]:
     """The command line of the controller process (what ``ros2 run`` would execute)."""
     from ament_index_python.packages import PackageNotFoundError, get_package_prefix
     try:
@@ -450,8 +454,11 @@ def controller_command(controller: str, joints: Sequence[str],
     exe = os.path.join(prefix, 'lib', 'exo_control', 'mfanftsmc_node')
     if not os.access(exe, os.X_OK):
         raise ReplayError(f'{exe}: the controller executable is missing (build the workspace)')
-    return [exe, '--ros-args', '-p', f'controller:={controller}',
-            '-p', f'joints:=[{",".join(joints)}]', *ros_args]
+    cmd = [exe, '--ros-args', '-p', f'controller:={controller}',
+           '-p', f'joints:=[{",".join(joints)}]']
+    if scenario:
+        cmd += ['-p', f'scenario:={scenario}']
+    return cmd + list(ros_args)
 
 
 class ControllerProcess:
@@ -713,8 +720,12 @@ def build_parser() -> argparse.ArgumentParser:
                      '--ros-args goes to the controller process).')
     parser.add_argument('bag', metavar='BAG', help='graph bag folder or the experiment\'s '
                         'DIR/run.mcap')
-    parser.add_argument('--controller', default='mfanftsmc',
-                        help='control law of the replayed controllers (default mfanftsmc)')
+    parser.add_argument('--controller', default=None,
+                        help="control law of the replayed controllers (default: the bag's, "
+                             "from its metadata, else mfanftsmc)")
+    parser.add_argument('--scenario', default=None,
+                        help="scenario whose gains (and gait, for --switch-at) the replay uses "
+                             "(default: the bag's, from its metadata, else rehab)")
     parser.add_argument('--joints', nargs='+', metavar='JOINT',
                         help='replay only these actuated joints (default: all recorded)')
     parser.add_argument('--tolerance', type=float, default=0.0,
@@ -747,7 +758,7 @@ def parse_args(argv: Sequence[str]):
     from exo_description.runtime import cli_sets_parameter
     own, ros_args = split_ros_args(argv)
     ns = build_parser().parse_args(own)
-    if ns.controller not in controller_names():
+    if ns.controller is not None and ns.controller not in controller_names():
         raise ReplayError(f'--controller: unknown controller {ns.controller!r}; choose from '
                           f'{", ".join(controller_names())}')
     if ns.joints:
@@ -764,10 +775,43 @@ def parse_args(argv: Sequence[str]):
                               + (' or 0' if name == '--tolerance' else ''))
     if ns.switch_at is not None and not math.isfinite(ns.switch_at):
         raise ReplayError(f'--switch-at {ns.switch_at}: must be a number of seconds')
-    for param, option in (('controller', '--controller'), ('joints', '--joints')):
+    if ns.scenario is not None:
+        from exo_description.scenario import ScenarioError, load_scenario
+        try:
+            load_scenario(ns.scenario)
+        except ScenarioError as exc:
+            raise ReplayError(f'--scenario: {exc}') from None
+    for param, option in (('controller', '--controller'), ('joints', '--joints'),
+                          ('scenario', '--scenario')):
         if cli_sets_parameter(ros_args, param):
             raise ReplayError(f'--ros-args -p {param}: use {option} instead')
     return ns, ros_args
+
+
+def recorded_setup(path, controller: Optional[str], scenario: Optional[str]):
+    """``(law, Scenario)`` of a replay: the options, else the bag's metadata, else defaults."""
+    from exo_control.bag import BagError, open_bag
+    from exo_control.laws import controller_names
+    from exo_description.scenario import DEFAULT_SCENARIO, ScenarioError, load_scenario
+    try:
+        with open_bag(os.fspath(path)) as reader:
+            custom = dict(reader.custom_data)
+    except BagError as err:
+        raise ReplayError(str(err)) from None
+    if controller is None:
+        controller = custom.get('controller') or 'mfanftsmc'
+        if controller not in controller_names():
+            raise ReplayError(f'{path}: the bag was recorded with the law {controller!r}, '
+                              f'which is not installed (choose with --controller)')
+    name = scenario or custom.get('scenario') or DEFAULT_SCENARIO
+    try:
+        resolved = load_scenario(name)
+    except ScenarioError as exc:
+        raise ReplayError(f'--scenario: {exc}' if scenario else f'{path}: {exc}') from None
+    print(f'{PROG}: replaying {controller} in the {resolved.name} scenario'
+          + ('' if scenario or 'scenario' in custom else ' (the bag does not name one)'),
+          file=sys.stderr, flush=True)
+    return controller, resolved
 
 
 def run(ns, ros_args: Sequence[str]) -> int:
@@ -777,9 +821,10 @@ def run(ns, ros_args: Sequence[str]) -> int:
     from exo_bringup.recorder import StopRequest
     from exo_description.runtime import make_executor
 
-    recording = load_recording(ns.bag, joints=ns.joints, controller=ns.controller,
-                               switch_at=ns.switch_at)
-    cmd = controller_command(ns.controller, recording.joints, ros_args)
+    controller, scenario = recorded_setup(ns.bag, ns.controller, ns.scenario)
+    recording = load_recording(ns.bag, joints=ns.joints, controller=controller,
+                               switch_at=ns.switch_at, gait_config=scenario.gait_path)
+    cmd = controller_command(controller, recording.joints, ros_args, scenario=scenario.name)
     stop = StopRequest()
     stop.install()
     controllers = None

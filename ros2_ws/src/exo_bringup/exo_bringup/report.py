@@ -398,6 +398,8 @@ class Run:
     timing : str
         How rows were put on the time axis.
     notes : list of str
+    custom_data : dict
+        The bag's rosbag2 ``custom_data`` (``scenario``, ``controller`` of the run).
     """
 
     label: str
@@ -412,6 +414,12 @@ class Run:
     dropped: Dict[str, int] = field(default_factory=dict)
     timing: str = ''
     notes: List[str] = field(default_factory=list)
+    custom_data: Dict[str, str] = field(default_factory=dict)
+
+    @property
+    def scenario(self) -> Optional[str]:
+        """The run's scenario from the bag's metadata (None when the bag does not say)."""
+        return self.custom_data.get('scenario')
 
     @property
     def t(self) -> np.ndarray:
@@ -682,7 +690,8 @@ def _read(bag, path, label, quiet, switch_at, transient) -> Run:
     return Run(label=label, path=path, stamps=common, records=records, dt=dt,
                messages=bag.message_count,
                switch=switch, switch_note=switch_note, missing_topics=missing,
-               dropped={j: d for j, d in dropped.items() if d}, timing=timing, notes=notes)
+               dropped={j: d for j, d in dropped.items() if d}, timing=timing, notes=notes,
+               custom_data=dict(bag.custom_data))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -707,10 +716,16 @@ def _series(run: Run, dh) -> Series:
 def bag_metrics(run: Run, tau_max: Mapping[str, float], dh) -> dict:
     """The metrics.json entry of one bag (through :func:`exo_control.metrics.run_metrics`)."""
     from exo_control.metrics import run_metrics
-    body = run_metrics(run.records, run.dt, field_names=_field_names(), tau_max=tau_max, dh=dh)
     sw = run.switch
+    # samples before the switch (slow mode); the whole run when the switch is unknown
+    split = (int(np.count_nonzero(run.t < sw.time_s)) if sw is not None
+             else int(run.stamps.size))
+    body = run_metrics(run.records, run.dt, field_names=_field_names(), tau_max=tau_max, dh=dh,
+                       split=split)
     return {
         'label': run.label,
+        'scenario': run.scenario,
+        'controller': run.custom_data.get('controller'),
         'path': os.path.abspath(run.path),
         'messages': run.messages,
         'samples': int(run.stamps.size),
@@ -788,7 +803,10 @@ def _bag_section(m: dict) -> str:
     sw = m['switch']
     switch = ('unknown' if sw['time_s'] is None else
               f"Ts = {sw['time_s']:.4g} s, T0 = {_fmt(sw['transient_s'])} s ({e(sw['source'])})")
-    info = [('bag', e(m['path'])), ('messages', str(m['messages'])),
+    info = [('bag', e(m['path'])),
+            ('scenario', e(m.get('scenario') or 'not recorded in the bag')),
+            ('controller', e(m.get('controller') or 'not recorded in the bag')),
+            ('messages', str(m['messages'])),
             ('samples', str(m['samples'])), ('sample time', f"{m['dt_s'] * 1e3:.4g} ms"),
             ('duration', f"{m['duration_s']:.4g} s ({m['t_start_s']:.4g}-{m['t_end_s']:.4g} s)"),
             ('switch', switch), ('switch note', e(sw['note'])), ('timing', e(m['timing']))]
@@ -836,6 +854,13 @@ def _ratio_section(doc: dict) -> str:
     return '\n'.join(out)
 
 
+def _scenario_text(doc: Mapping) -> str:
+    scenario = doc.get('scenario')
+    if not scenario:
+        return 'not recorded in the bags'
+    return scenario if isinstance(scenario, str) else 'mixed: ' + ', '.join(scenario)
+
+
 def render_html(doc: dict, made: Mapping[str, str], skipped: Mapping[str, str]) -> str:
     """The report page.
 
@@ -852,6 +877,7 @@ def render_html(doc: dict, made: Mapping[str, str], skipped: Mapping[str, str]) 
     parts = ['<!DOCTYPE html>', '<html lang="en">', '<head>', '<meta charset="utf-8">',
              '<title>Exoskeleton control report</title>', f'<style>{_CSS}</style>', '</head>',
              '<body>', '<h1>Exoskeleton control report</h1>',
+             f'<p>Scenario: <b>{e(_scenario_text(doc))}</b>.</p>',
              '<p>Bags: ' + ', '.join(f'<b>{e(b)}</b>' for b in doc['order'])
              + '. Metrics from the controller_state records; ankle errors FK(q) - FK(q_d) in '
                'the D-H base frame (x lateral, y vertical, z forward). Raw numbers: '
@@ -936,7 +962,10 @@ def _run(ns) -> int:
                           f'{t_lo:.3f}-{t_hi:.3f} s')
 
     notes: List[str] = []
+    scenarios = sorted({r.scenario for r in runs if r.scenario})
     doc = {'generator': 'exo_bringup report', 'reference': runs[0].label,
+           # the bags' scenario (None if no bag says; a list when they differ)
+           'scenario': (scenarios[0] if len(scenarios) == 1 else (scenarios or None)),
            'order': [r.label for r in runs], 'axes': list(AXES), 'units': {
                'e': 'rad', 'tau': 'N m', 'tau_tv_per_s': 'N m/s', 'time': 's',
                'ankle': 'm'},

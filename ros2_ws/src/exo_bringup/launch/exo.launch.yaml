@@ -5,6 +5,7 @@
 # whole graph shuts down cleanly.
 launch:
 - arg: {name: controller, default: mfanftsmc, description: "control law: mfanftsmc | mfc | nftsmc | tde2"}
+- arg: {name: scenario, default: rehab, description: "scenario: rehab | paper (gait, drives and the law's gains; gait_file, actuator_config, gains_file override single pieces)"}
 - arg: {name: mode, default: lockstep, description: "simulator stepping: lockstep | realtime"}
 - arg: {name: layout, default: composed, description: "composed: one controller process; separate: one process per joint"}
 - arg: {name: duration, default: "0.0", description: "sim seconds to run (0: until stopped)"}
@@ -13,8 +14,9 @@ launch:
 - arg: {name: bag, default: "", description: "bag folder (default: runs/<UTC timestamp>/)"}
 - arg: {name: body_mass, default: "75.0", description: "wearer's body mass, kg"}
 - arg: {name: body_height, default: "1.75", description: "wearer's height, m"}
-- arg: {name: gains_file, default: "", description: "controller gains YAML (default: Table 3)"}
-- arg: {name: actuator_config, default: "", description: "actuator/plant YAML"}
+- arg: {name: gains_file, default: "", description: "controller gains YAML (default: the scenario's gains of the law)"}
+- arg: {name: actuator_config, default: "", description: "actuator/plant YAML (default: the scenario's)"}
+- arg: {name: gait_file, default: "", description: "gait YAML (default: the scenario's)"}
 - arg: {name: noise_q_std, default: "0.0", description: "std of Gaussian noise on the published actuated joint angles, rad"}
 - arg: {name: noise_qdot_std, default: "0.0", description: "std of Gaussian noise on the published actuated joint velocities, rad/s"}
 - arg: {name: noise_seed, default: "0", description: "seed of the measurement noise generator (integer >= 0)"}
@@ -29,6 +31,7 @@ launch:
     on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
+    - {name: scenario, value: $(var scenario)}
     - {name: duration, value: $(var duration)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -45,6 +48,7 @@ launch:
     on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
+    - {name: scenario, value: $(var scenario)}
     - {name: duration, value: $(var duration)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -60,6 +64,8 @@ launch:
     output: screen
     param:
     - {name: switch_at, value: $(var switch_at)}
+    - {name: scenario, value: $(var scenario)}
+    - {name: gait_file, value: $(var gait_file)}
 
 - node:
     if: $(equals $(var layout) composed)
@@ -68,6 +74,7 @@ launch:
     output: screen
     param:
     - {name: controller, value: $(var controller)}
+    - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -79,6 +86,7 @@ launch:
     output: screen
     param:
     - {name: controller, value: $(var controller)}
+    - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -91,6 +99,7 @@ launch:
     output: screen
     param:
     - {name: controller, value: $(var controller)}
+    - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -103,6 +112,7 @@ launch:
     output: screen
     param:
     - {name: controller, value: $(var controller)}
+    - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -115,6 +125,7 @@ launch:
     output: screen
     param:
     - {name: controller, value: $(var controller)}
+    - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -127,6 +138,7 @@ launch:
     output: screen
     param:
     - {name: controller, value: $(var controller)}
+    - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -139,6 +151,7 @@ launch:
     output: screen
     param:
     - {name: controller, value: $(var controller)}
+    - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -151,6 +164,7 @@ launch:
     output: screen
     param:
     - {name: controller, value: $(var controller)}
+    - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -163,6 +177,7 @@ launch:
     output: screen
     param:
     - {name: controller, value: $(var controller)}
+    - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -175,6 +190,7 @@ launch:
     output: screen
     param:
     - {name: controller, value: $(var controller)}
+    - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -187,6 +203,7 @@ launch:
     output: screen
     param:
     - {name: controller, value: $(var controller)}
+    - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
@@ -199,4 +216,5 @@ launch:
     output: screen
     param:
     - {name: output, value: $(var bag)}
+    - {name: custom_data, value: ["scenario=$(var scenario)", "controller=$(var controller)"]}
     - {name: use_sim_time, value: true}

@@ -719,8 +719,12 @@ def _scalar(value: str) -> str:
     return json.dumps(value)
 
 
-def _bag_metadata_lines(*, files, start_ns, end_ns, count, channels, qos_of) -> List[str]:
-    """Lines of rosbag2's BagMetadata mapping (top level, no ``rosbag2_bagfile_information``)."""
+def _bag_metadata_lines(*, files, start_ns, end_ns, count, channels, qos_of,
+                        custom_data=None) -> List[str]:
+    """Lines of rosbag2's BagMetadata mapping (top level, no ``rosbag2_bagfile_information``).
+
+    ``custom_data`` is rosbag2's string-to-string map of user metadata (e.g. the scenario).
+    """
     duration = max(end_ns - start_ns, 0) if count else 0
     lines = [f'version: {METADATA_VERSION}',
              f'storage_identifier: {STORAGE_ID}',
@@ -753,7 +757,12 @@ def _bag_metadata_lines(*, files, start_ns, end_ns, count, channels, qos_of) -> 
                   f'      nanoseconds_since_epoch: {start_ns if count else 0}',
                   '    duration:', f'      nanoseconds: {duration}',
                   f'    message_count: {count}']
-    lines += ['custom_data: ~', f'ros_distro: {ROS_DISTRO}']
+    if custom_data:
+        lines.append('custom_data:')
+        lines += [f'  {_scalar(str(k))}: {_scalar(str(v))}' for k, v in custom_data.items()]
+    else:
+        lines.append('custom_data: ~')
+    lines.append(f'ros_distro: {ROS_DISTRO}')
     return lines
 
 
@@ -865,6 +874,7 @@ class BagWriter:
             raise BagError(f'{self._file_path}: cannot create ({err.strerror})') from None
         self._closed = False
         self._pos = 0
+        self._custom: Dict[str, str] = {}
         self._schemas: Dict[str, int] = {}
         self._schema_records: List[bytes] = []
         self._channels: Dict[str, _Channel] = {}
@@ -1116,6 +1126,13 @@ class BagWriter:
     def closed(self) -> bool:
         return self._closed
 
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Store ``key: value`` in the bag's rosbag2 ``custom_data`` (written on close)."""
+        self._check_open()
+        if not isinstance(key, str) or not key or not isinstance(value, str):
+            raise BagError(f'custom data: key and value must be strings, got {key!r}: {value!r}')
+        self._custom[key] = value
+
     def _metadata_lines(self):
         count = sum(ch.count for ch in self._channel_list)
         start = self._start if self._start is not None else 0
@@ -1127,7 +1144,8 @@ class BagWriter:
                 return []
 
         return _bag_metadata_lines(files=[self._rel], start_ns=start, end_ns=self._end,
-                                   count=count, channels=self._channel_list, qos_of=qos_of)
+                                   count=count, channels=self._channel_list, qos_of=qos_of,
+                                   custom_data=self._custom)
 
     def close(self) -> None:
         """Write the last chunk, the summary and footer, then ``metadata.yaml``; idempotent."""
@@ -1544,7 +1562,8 @@ def _bag_files(path: str) -> Tuple[str, List[str], Optional[dict]]:
 class BagReader:
     """A rosbag2 MCAP bag opened for reading (a bag folder or a bare ``.mcap`` file).
 
-    Use :func:`open_bag`. Attributes: ``path``, ``files``, ``size``, ``ros_distro``; properties
+    Use :func:`open_bag`. Attributes: ``path``, ``files``, ``size``, ``ros_distro``,
+    ``custom_data`` (rosbag2's user metadata, e.g. ``{'scenario': 'rehab'}``); properties
     ``topics``, ``start_ns``, ``end_ns``, ``message_count``.
     """
 
@@ -1579,10 +1598,33 @@ class BagReader:
         self._end = max((s.end for s in counted), default=0)
         self._count = sum(s.message_count for s in self._files_summaries())
         self.ros_distro = self._distro()
+        self.custom_data = self._custom_data()
         self._classes: Dict[str, type] = {}
 
     def _files_summaries(self):
         return [f.summary for f in self._files]
+
+    def _bag_info(self) -> List[dict]:
+        """The BagMetadata mappings of the bag: metadata.yaml's, then each file's record."""
+        out = [self._yaml] if self._yaml else []
+        for f in self._files:
+            text = f.summary.metadata.get('rosbag2', {}).get('serialized_metadata')
+            if text:
+                try:
+                    doc = yaml.safe_load(text)
+                except yaml.YAMLError:
+                    doc = None
+                if isinstance(doc, dict):
+                    out.append(doc)
+        return out
+
+    def _custom_data(self) -> Dict[str, str]:
+        """rosbag2 ``custom_data`` (string map; empty when the bag has none)."""
+        for doc in self._bag_info():
+            data = doc.get('custom_data')
+            if isinstance(data, dict):
+                return {str(k): str(v) for k, v in data.items()}
+        return {}
 
     def _distro(self) -> str:
         if self._yaml and self._yaml.get('ros_distro'):
@@ -1757,6 +1799,9 @@ def format_info(reader: BagReader) -> str:
               f'Start:             {_format_stamp(reader.start_ns)}',
               f'End:               {_format_stamp(reader.end_ns)}',
               f'Messages:          {reader.message_count}']
+    if reader.custom_data:  # rosbag2's custom_data (this project: scenario, controller)
+        lines.append('Custom data:       ' + ', '.join(f'{k}={v}' for k, v in
+                                                       reader.custom_data.items()))
     topics = list(reader.topics.values())
     if not topics:
         lines.append('Topic information: ')

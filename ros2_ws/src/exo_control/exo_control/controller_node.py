@@ -36,6 +36,7 @@ from trajectory_msgs.msg import JointTrajectory
 from exo_control.gains import gains_for, load_gains
 from exo_control.laws import StepRecord, controller_names, make_controller, tde_stability_ok
 from exo_control.messages import controller_state_msg, effort_command_msg
+from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_description import interfaces as itf
 from exo_description.interfaces import stamp_ns_of
 from exo_description.model import ACTUATED_JOINTS
@@ -275,10 +276,13 @@ def _bootstrap_parameters(args, overrides):
             description='actuated joints to control (one node each)'))
         boot.declare_parameter('controller', 'mfanftsmc', ParameterDescriptor(
             description=f'control law: one of {", ".join(controller_names())}'))
+        boot.declare_parameter('scenario', DEFAULT_SCENARIO, ParameterDescriptor(
+            description="scenario (rehab | paper): the law's gains, unless gains_file is set"))
         boot.declare_parameter('gains_file', '', ParameterDescriptor(
-            description='gains YAML (default: share/exo_control/config/controllers.yaml)'))
+            description="gains YAML (default: the scenario's gains of the law)"))
         joints = list(boot.get_parameter('joints').value)
         controller = boot.get_parameter('controller').value
+        scenario = boot.get_parameter('scenario').value
         gains_file = boot.get_parameter('gains_file').value or None
     finally:
         boot.destroy_node()
@@ -291,6 +295,11 @@ def _bootstrap_parameters(args, overrides):
     if controller not in controller_names():
         raise ValueError(f'parameter controller: unknown {controller!r}; choose from '
                          f'{", ".join(controller_names())}')
+    if gains_file is None:
+        try:
+            gains_file = str(load_scenario(scenario).gains_path(controller))
+        except ValueError as exc:
+            raise ValueError(f'parameter scenario: {exc}') from None
     return joints, controller, gains_file
 
 

@@ -1,7 +1,7 @@
 """The paper's experiment in one process: plant + gait + 10 joint controllers at 1 kHz, no DDS.
 
-``experiment --controller {mfc,nftsmc,mfanftsmc,tde2} --duration S --switch-at S --out DIR``
-runs the lockstep loop below and writes ``DIR/run.mcap`` (every step's ``/clock``,
+``experiment --controller {mfc,nftsmc,mfanftsmc,tde2} --scenario {rehab,paper} --duration S
+--switch-at S --out DIR`` runs the lockstep loop below and writes ``DIR/run.mcap`` (every step's ``/clock``,
 ``/joint_states``, ``/<joint>/effort_command`` and ``/<joint>/controller_state``, the topics
 and types of the ROS graph, through :mod:`exo_control.bag`) and ``DIR/metrics.json``.
 
@@ -67,6 +67,10 @@ class Experiment:
     ----------
     controller : str
         Registered controller name (``mfc``, ``nftsmc``, ``mfanftsmc``, ``tde2``).
+    scenario : str
+        Scenario name (:mod:`exo_description.scenario`; default ``rehab``): the gait, the
+        drives and the gains, each replaced by ``gait_config``, ``actuator_config`` or
+        ``gains_path`` when given.
     duration : float
         Sim seconds to run (> 0).
     switch_at : float or None
@@ -74,12 +78,13 @@ class Experiment:
     body_mass, body_height : float
         The wearer (kg, m).
     gains_path, actuator_config, gait_config : path, optional
-        Alternative YAML files (defaults: the packages' own).
+        Alternative YAML files (defaults: the scenario's).
     blend : str, optional
         Transient blend (``printed`` or ``smooth``); default from the gait YAML.
     """
 
-    def __init__(self, *, controller: str = 'mfanftsmc', duration: float = DEFAULT_DURATION,
+    def __init__(self, *, controller: str = 'mfanftsmc', scenario: Optional[str] = None,
+                 duration: float = DEFAULT_DURATION,
                  switch_at: Optional[float] = DEFAULT_SWITCH_AT, body_mass: float = 75.0,
                  body_height: float = 1.75, gains_path=None, actuator_config=None,
                  gait_config=None, blend: Optional[str] = None, gain_overrides=None):
@@ -92,6 +97,15 @@ class Experiment:
                                   f'got {duration!r}')
         if switch_at is not None and not (math.isfinite(switch_at) and switch_at >= 0):
             raise ExperimentError(f'--switch-at: must be >= 0 seconds, got {switch_at!r}')
+        from exo_description.scenario import ScenarioError, load_scenario
+        try:
+            self.scenario = load_scenario(scenario)
+            gains_path = gains_path or self.scenario.gains_path(controller)
+        except ScenarioError as exc:
+            raise ExperimentError(f'--scenario: {exc}') from None
+        gait_config = gait_config or self.scenario.gait_path
+        actuator_config = actuator_config or self.scenario.actuators_path
+        self.gains_path = gains_path
         self.controller = controller
         self.duration = float(duration)
         self.switch_at = switch_at
@@ -124,9 +138,12 @@ class Experiment:
     def __exit__(self, *exc):
         self.close()
 
-    def run(self, writer=None, *, progress: Optional[Callable[[int, float], None]] = None
-            ) -> Dict[str, np.ndarray]:
+    def run(self, writer=None, *, progress: Optional[Callable[[int, float], None]] = None,
+            progress_every: Optional[int] = None) -> Dict[str, np.ndarray]:
         """Run every step; write each step's messages to ``writer`` (a BagWriter) if given.
+
+        ``progress(k, wall_s)`` is called every ``progress_every`` steps (default: every sim
+        second); an exception it raises stops the run.
 
         Returns
         -------
@@ -140,10 +157,13 @@ class Experiment:
         index = [ALL_JOINTS.index(j) for j in joints]
         records = {j: np.empty((self.steps, len(FIELDS))) for j in joints}
         rec_rows = [records[j] for j in joints]
-        emit = _BagEmitter(writer) if writer is not None else None
+        emit = None
+        if writer is not None:
+            emit = _BagEmitter(writer, {'scenario': self.scenario.name,
+                                        'controller': self.controller})
         plant, gait = self.plant, self.gait
         wall0 = time.perf_counter()
-        report_every = max(1, int(round(1.0 / self.dt)))
+        report_every = progress_every or max(1, int(round(1.0 / self.dt)))
         for k in range(self.steps):
             stamp = k * DT_NS
             state = plant.state()
@@ -170,10 +190,12 @@ class Experiment:
 class _BagEmitter:
     """Writes one step's messages, the graph's topics and QoS, through the bag module."""
 
-    def __init__(self, writer):
+    def __init__(self, writer, custom_data=None):
         from exo_control.bag import qos_profiles_yaml
         from exo_description import interfaces as itf
         self.writer = writer
+        for key, value in (custom_data or {}).items():
+            writer.set_custom_data(key, value)
         self._topics = [itf.CLOCK_TOPIC, itf.JOINT_STATES_TOPIC]
         for j in ACTUATED_JOINTS:
             self._topics += [itf.effort_command_topic(j), itf.controller_state_topic(j)]
@@ -206,10 +228,14 @@ def compute_metrics(exp: Experiment, records) -> dict:
     from exo_control.laws import FIELDS
     from exo_control.metrics import run_metrics
     tau_max = {j: c.gains.tau_max for j, c in exp.controllers.items()}
-    body = run_metrics(records, exp.dt, field_names=FIELDS, tau_max=tau_max)
+    split = exp.steps if exp.switch_at is None else min(
+        exp.steps, int(math.ceil(exp.switch_at / exp.dt - 1e-9)))
+    body = run_metrics(records, exp.dt, field_names=FIELDS, tau_max=tau_max, split=split)
     wall = getattr(exp, 'wall_s', float('nan'))
     return {
         'controller': exp.controller,
+        'scenario': exp.scenario.name,
+        'gains_file': os.fspath(exp.gains_path),
         'duration_s': exp.duration,
         'switch_at_s': exp.switch_at if exp.switch_at is not None else None,
         'steps': exp.steps,
@@ -228,6 +254,8 @@ def _parser() -> argparse.ArgumentParser:
                     'in one process and write DIR/run.mcap and DIR/metrics.json.')
     parser.add_argument('--controller', default='mfanftsmc',
                         help='controller law: mfc, nftsmc, mfanftsmc (default) or tde2')
+    parser.add_argument('--scenario', default=None,
+                        help='scenario: rehab (default) or paper (gait, drives and gains)')
     parser.add_argument('--duration', type=float, default=DEFAULT_DURATION,
                         help='sim seconds (default 8)')
     parser.add_argument('--switch-at', type=float, default=DEFAULT_SWITCH_AT,
@@ -240,9 +268,11 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument('--no-bag', action='store_true', help='write metrics.json only')
     parser.add_argument('--mass', type=float, default=75.0, help="wearer's body mass, kg")
     parser.add_argument('--height', type=float, default=1.75, help="wearer's height, m")
-    parser.add_argument('--gains', default=None, help='controller gains YAML')
-    parser.add_argument('--actuators', default=None, help='actuator/plant YAML')
-    parser.add_argument('--gait', default=None, help='gait YAML')
+    parser.add_argument('--gains', default=None,
+                        help="controller gains YAML (default: the scenario's gains of the law)")
+    parser.add_argument('--actuators', default=None,
+                        help="actuator/plant YAML (default: the scenario's)")
+    parser.add_argument('--gait', default=None, help="gait YAML (default: the scenario's)")
     parser.add_argument('--blend', choices=('printed', 'smooth'), default=None,
                         help='transient blend of eq. (25) (default: the gait YAML)')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
@@ -272,7 +302,7 @@ def main(args=None) -> int:
     ns = parser.parse_args(args)
     try:
         out = _prepare_out(ns.out, ns.overwrite, not ns.no_bag)
-        exp = Experiment(controller=ns.controller, duration=ns.duration,
+        exp = Experiment(controller=ns.controller, scenario=ns.scenario, duration=ns.duration,
                          switch_at=None if ns.no_switch else ns.switch_at,
                          body_mass=ns.mass, body_height=ns.height, gains_path=ns.gains,
                          actuator_config=ns.actuators, gait_config=ns.gait, blend=ns.blend)
@@ -305,7 +335,8 @@ def main(args=None) -> int:
 
 def summary_table(metrics: dict) -> str:
     """A short plain-text summary of a metrics.json."""
-    lines = [f"controller {metrics['controller']}: {metrics['duration_s']:.2f} s sim, "
+    lines = [f"controller {metrics['controller']}, scenario {metrics.get('scenario', '?')}: "
+             f"{metrics['duration_s']:.2f} s sim, "
              f"wall {metrics['wall_s']:.2f} s, real-time factor {metrics['rtf']:.2f}",
              f"{'joint':<16}{'max|e| rad':>12}{'rms e rad':>12}{'max|tau| Nm':>13}"
              f"{'TV(tau)/s':>12}"]

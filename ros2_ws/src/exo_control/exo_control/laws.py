@@ -106,6 +106,7 @@ __all__ = [
     'MFCGains', 'NFTSMCGains', 'MFANFTSMCGains', 'TDE2Gains',
     'JointController', 'MFC', 'NFTSMC', 'MFANFTSMC', 'TDE2',
     'CONTROLLERS', 'controller_names', 'make_controller', 'tde_stability_ok',
+    'SearchRange', 'search_space',
 ]
 
 #: Names of the step-record fields, in the order bags store them (public contract).
@@ -152,6 +153,31 @@ class StepRecord(NamedTuple):
     F_hat: float
     tau_unsat: float
     tau: float
+
+
+class SearchRange(NamedTuple):
+    """Where the gain tuner (``ros2 run exo_control tune``) searches one gain.
+
+    Attributes
+    ----------
+    low, high : float
+        Bounds (inclusive), ``0 < low < high`` for a log-uniform range.
+    log : bool
+        Log-uniform (the range spans decades) or uniform.
+    """
+
+    low: float
+    high: float
+    log: bool = True
+
+
+# Shared search ranges (YAML keys), the same for every joint type: each spans the decades in
+# which the gain of some joint of this leg is useful (alpha: 1/alpha is the torque per unit
+# of velocity error per sample, from ~0.05 N m at the ankle to ~1000 N m at the hip).
+_ALPHA = SearchRange(1.0e-3, 20.0)
+_SIGMA = SearchRange(0.1, 300.0)
+_SWITCH = SearchRange(1.0e-5, 10.0)     # lambda, E, E_hat_max of the first-order laws
+_LEAK = SearchRange(1.0e-3, 100.0)      # 1/s
 
 
 # --------------------------------------------------------------------------- checks
@@ -403,6 +429,8 @@ class JointController(abc.ABC):
     name: ClassVar[str]
     #: Frozen dataclass type the law takes as ``gains``.
     gains_type: ClassVar[type]
+    #: The gains the tuner searches (YAML key -> :class:`SearchRange`), per joint type.
+    search_space: ClassVar[Mapping[str, SearchRange]] = MappingProxyType({})
 
     __slots__ = ('_gains', '_dt')
 
@@ -462,6 +490,9 @@ class MFC(JointController):
 
     name = 'mfc'
     gains_type = MFCGains
+    # Kp: below b/J for stability (PAPER_NOTES section 5), 2.5..24 on this leg's joints.
+    search_space = MappingProxyType({'alpha': _ALPHA, 'Kp': SearchRange(0.05, 100.0),
+                                     'Ki': SearchRange(1.0e-3, 100.0)})
     __slots__ = ('_alpha', '_kp', '_ki', '_s1', '_s2', '_phi', '_gamma', '_tau_max',
                  '_x1', '_qdot_prev', '_tau_prev')
 
@@ -578,6 +609,8 @@ class NFTSMC(_FirstOrderSliding):
 
     name = 'nftsmc'
     gains_type = NFTSMCGains
+    search_space = MappingProxyType({'alpha': _ALPHA, 'sigma1': _SIGMA, 'sigma2': _SIGMA,
+                                     'lambda': _SWITCH, 'E': _SWITCH})
     __slots__ = ()
     _adaptive = False
 
@@ -587,6 +620,10 @@ class MFANFTSMC(_FirstOrderSliding):
 
     name = 'mfanftsmc'
     gains_type = MFANFTSMCGains
+    # E_hat_max, leakage: the adaptive law's bound and leakage (off in the paper's law, which
+    # lets E_hat grow without bound).
+    search_space = MappingProxyType({'alpha': _ALPHA, 'sigma1': _SIGMA, 'sigma2': _SIGMA,
+                                     'lambda': _SWITCH, 'E_hat_max': _SWITCH, 'leakage': _LEAK})
     __slots__ = ()
     _adaptive = True
 
@@ -601,6 +638,14 @@ class TDE2(JointController):
 
     name = 'tde2'
     gains_type = TDE2Gains
+    # m_bar: stable below 2 J (J ~ 0.06 kg m^2 at the ankle .. 8 at the hip A/A); the surface
+    # and switching gains act on (e, de) in rad/s^2.
+    search_space = MappingProxyType({'m_bar': SearchRange(1.0e-3, 5.0),
+                                     'sigma1': SearchRange(0.01, 100.0),
+                                     'sigma2': SearchRange(1.0e-3, 10.0),
+                                     'lambda': SearchRange(1.0e-3, 100.0),
+                                     'E_hat_max': SearchRange(1.0e-3, 100.0),
+                                     'leakage': _LEAK})
     __slots__ = ('_m_bar', '_inv_m', '_s1', '_s2', '_phi', '_gamma', '_lam', '_tau_max',
                  '_c_eq', '_g_eq', '_s1phi', '_phi_m1', '_k_ad', '_g_ad', '_inv_dt',
                  '_E_hat0', '_E_max', '_decay', '_dead',
@@ -750,6 +795,17 @@ def controller_names() -> tuple[str, ...]:
     """Registered controller names: the built-in ones in paper order, then the others sorted."""
     builtin = tuple(cls.name for cls in _BUILTIN)
     return builtin + tuple(sorted(n for n in CONTROLLERS if n not in builtin))
+
+
+def search_space(name: str) -> Mapping[str, SearchRange]:
+    """The tuner's search space of a registered law (YAML key -> :class:`SearchRange`).
+
+    Raises
+    ------
+    KeyError
+        For an unknown law name.
+    """
+    return CONTROLLERS[name].search_space
 
 
 def make_controller(name: str, gains, *, dt: float = 1e-3) -> JointController:

@@ -25,7 +25,8 @@ AT_LIMIT_FRACTION = 0.999
 
 
 def joint_metrics(e: np.ndarray, tau: np.ndarray, dt: float,
-                  tau_max: Optional[float] = None) -> Dict[str, float]:
+                  tau_max: Optional[float] = None,
+                  split: Optional[int] = None) -> Dict[str, float]:
     """Metrics of one joint's tracking error and torque.
 
     Parameters
@@ -37,13 +38,18 @@ def joint_metrics(e: np.ndarray, tau: np.ndarray, dt: float,
     dt : float
         Sample time, s.
     tau_max : float, optional
-        Torque limit; when given, ``time_at_limit_s`` is included.
+        Torque limit; when given, ``time_at_limit_s`` and ``at_limit_fraction`` (of the
+        samples) are included.
+    split : int, optional
+        With ``tau_max``: also ``time_at_limit_before_switch_s``, the time at the limit in the
+        first ``split`` samples (those before the gait's switch: slow mode).
 
     Returns
     -------
     dict
         ``max_abs_e``, ``rms_e`` (rad), ``max_abs_tau`` (N m), ``tau_tv_per_s`` (N m/s) and
-        optionally ``time_at_limit_s`` (s).
+        optionally ``time_at_limit_s`` (s), ``at_limit_fraction`` and
+        ``time_at_limit_before_switch_s`` (s).
     """
     e = np.asarray(e, dtype=float)
     tau = np.asarray(tau, dtype=float)
@@ -59,6 +65,10 @@ def joint_metrics(e: np.ndarray, tau: np.ndarray, dt: float,
     if tau_max is not None:
         at_limit = np.abs(tau) >= AT_LIMIT_FRACTION * tau_max
         out['time_at_limit_s'] = float(np.count_nonzero(at_limit) * dt)
+        out['at_limit_fraction'] = float(np.count_nonzero(at_limit) / at_limit.size)
+        if split is not None:
+            out['time_at_limit_before_switch_s'] = float(
+                np.count_nonzero(at_limit[:max(int(split), 0)]) * dt)
     return out
 
 
@@ -93,7 +103,8 @@ def foot_metrics(err: np.ndarray) -> Dict[str, list]:
 
 def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
                 field_names: Sequence[str],
-                tau_max: Optional[Mapping[str, float]] = None, dh=None) -> dict:
+                tau_max: Optional[Mapping[str, float]] = None, dh=None,
+                split: Optional[int] = None) -> dict:
     """Joint and foot metrics of a whole run.
 
     Parameters
@@ -108,6 +119,8 @@ def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
         Joint -> torque limit, for ``time_at_limit_s``.
     dh : exo_description.model.DHModel, optional
         Geometry (default: the package's ``dh.yaml``).
+    split : int, optional
+        Samples before the gait's switch (for ``time_at_limit_before_switch_s``).
 
     Returns
     -------
@@ -120,7 +133,7 @@ def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
     for joint, rec in records.items():
         rec = np.asarray(rec, dtype=float)
         limit = None if tau_max is None else tau_max.get(joint)
-        joints[joint] = joint_metrics(rec[:, col['e']], rec[:, col['tau']], dt, limit)
+        joints[joint] = joint_metrics(rec[:, col['e']], rec[:, col['tau']], dt, limit, split)
     feet = {}
     dh = dh if dh is not None else load_dh()
     for side in SIDES:

@@ -29,6 +29,7 @@ from exo_description import interfaces as itf
 from exo_description.interfaces import stamp_ns_of
 from exo_description.model import ACTUATED_JOINTS
 from exo_description.runtime import ProcessExit, run_nodes, sim_time_overrides
+from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_gait.chunks import chunk_from_reference
 from exo_gait.gait import BaseGait, GaitReference, ModeSwitch, load_gait_config
 from exo_gait.messages import chunk_to_msg
@@ -48,8 +49,11 @@ class GaitNode(Node):
         self.declare_parameter('lookahead_chunks', 3, d(
             description='chunks published ahead of sim time (look-ahead = chunk_steps * '
                         'lookahead_chunks steps; must stay below 100 ms)'))
+        self.declare_parameter('scenario', DEFAULT_SCENARIO, d(
+            description="scenario (rehab | paper): the gait, unless gait_file is set"))
+        self.scenario = load_scenario(self.get_parameter('scenario').value)
         self.declare_parameter('gait_file', '', d(
-            description='gait YAML (default: share/exo_gait/config/gait.yaml)'))
+            description="gait YAML (default: the scenario's)"))
         self.declare_parameter('blend', '', d(description='transient blend: printed|smooth'))
         self.chunk_steps = int(self.get_parameter('chunk_steps').value)
         self.lookahead = int(self.get_parameter('lookahead_chunks').value)
@@ -59,7 +63,7 @@ class GaitNode(Node):
             raise ValueError('parameters chunk_steps * lookahead_chunks: the look-ahead must '
                              'stay below 100 ms so an intention takes effect within 100 ms')
         params, self.switch_defaults = load_gait_config(self.get_parameter('gait_file').value
-                                                        or None)
+                                                        or self.scenario.gait_path)
         blend = self.get_parameter('blend').value
         if blend:
             self.switch_defaults = {**self.switch_defaults, 'blend': blend}

@@ -50,6 +50,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from exo_description import interfaces as itf
 from exo_description.interfaces import stamp_ns_of
+from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
 from exo_description.runtime import ProcessExit, run_nodes
 from exo_gait.messages import msg_to_chunk
@@ -98,9 +99,13 @@ class SimNode(Node):
                              f'known: {", ".join(ACTUATED_JOINTS)}')
         self.body_mass = _float_param(self, 'body_mass', 75.0, "wearer's mass, kg")
         self.body_height = _float_param(self, 'body_height', 1.75, "wearer's height, m")
+        self.declare_parameter('scenario', DEFAULT_SCENARIO, d(
+            description="scenario (rehab | paper): the drives, unless actuator_config is set"))
+        self.scenario = load_scenario(self.get_parameter('scenario').value)
         self.declare_parameter('actuator_config', '', d(
-            description='actuator/plant YAML (default: share/exo_sim/config/actuators.yaml)'))
-        self.actuator_config = self.get_parameter('actuator_config').value or None
+            description="actuator/plant YAML (default: the scenario's)"))
+        self.actuator_config = (self.get_parameter('actuator_config').value
+                                or str(self.scenario.actuators_path))
         self.step_timeout = _float_param(self, 'step_timeout', 1.0,
                                          'lockstep: report a step waiting longer (wall s)')
         self.stall_limit = _float_param(self, 'stall_limit', 10.0,

@@ -1,0 +1,188 @@
+"""The gain tuner: objective, gains files, search space, CLI errors, determinism, resume, and
+the committed tuned gains' trial sequence."""
+
+import csv
+import json
+import math
+import socket
+import time
+
+import pytest
+
+from exo_control import tune
+from exo_control.gains import gains_for, load_gains
+from exo_control.laws import controller_names, search_space
+from exo_description.model import ACTUATED_JOINTS
+from exo_description.scenario import table3_gains_path, tuned_gains_path
+
+LAWS = ('mfc', 'nftsmc', 'mfanftsmc', 'tde2')
+
+
+def _metrics(feet, limit, tv):
+    joints = {j: {'time_at_limit_s': limit[i], 'tau_tv_per_s': tv[i]}
+              for i, j in enumerate(ACTUATED_JOINTS)}
+    return {'joints': joints, 'feet': {side: {'max_abs_m': v} for side, v in feet.items()}}
+
+
+def test_objective_terms_are_the_metrics_maxima_and_sums():
+    m = _metrics({'left': [0.9, 0.004, 0.011], 'right': [0.5, 0.013, 0.002]},
+                 limit=[0.0] * 9 + [0.25], tv=[100.0] * 5 + [300.0] * 5)
+    terms = tune.objective_terms(m)
+    # x (index 0) is not part of the objective: max over y, z of both feet
+    assert terms == {'max_ankle_error_m': 0.013, 'limit_time_s': 0.25, 'tau_tv_per_s': 200.0}
+    # 1000 * 0.013 + 20 * 0.25 + 0.002 * 200 = 13 + 5 + 0.4
+    assert tune.objective_value(**terms) == pytest.approx(18.4, abs=1e-12)
+
+
+def test_every_law_declares_a_search_space_with_valid_ranges():
+    assert set(LAWS) <= set(controller_names())
+    for law in LAWS:
+        space = search_space(law)
+        assert space, law
+        keys = set(space)
+        for key, rng in space.items():
+            assert 0 < rng.low < rng.high, (law, key)
+        # the searched keys are gains of the law (YAML keys)
+        gains = gains_for(law, 'left_knee_fe', load_gains(table3_gains_path()))
+        for key in keys:
+            assert hasattr(gains, 'lam' if key == 'lambda' else key), (law, key)
+    assert set(search_space('mfc')) == {'alpha', 'Kp', 'Ki'}
+    assert {'sigma1', 'sigma2', 'lambda', 'E_hat_max', 'leakage'} <= set(search_space('mfanftsmc'))
+    assert 'm_bar' in search_space('tde2')
+    names = tune.parameter_names('mfc')
+    assert len(names) == 15 and names[:3] == ['hip_aa.alpha', 'hip_aa.Kp', 'hip_aa.Ki']
+
+
+def test_start_values_are_table3_clipped_into_range():
+    table = load_gains(table3_gains_path())
+    start = tune.start_values('mfanftsmc', table)
+    assert start['ankle_fe.alpha'] == 10.0 and start['hip_fe.sigma2'] == 40.0
+    # Table 3's E_hat_max is inf, leakage 0: clipped to the range's ends
+    assert start['hip_fe.E_hat_max'] == search_space('mfanftsmc')['E_hat_max'].high
+    assert start['hip_fe.leakage'] == search_space('mfanftsmc')['leakage'].low
+
+
+@pytest.mark.parametrize('law', LAWS)
+def test_written_gains_file_loads_and_gives_the_law_exactly_the_parameters(tmp_path, law):
+    base = tune.read_gains_doc(table3_gains_path())
+    params = {name: (i + 1) * 0.01 for i, name in enumerate(tune.parameter_names(law))}
+    doc = tune.gains_doc_with(base, law, params)
+    path = tmp_path / 'best.yaml'
+    tune.write_gains_file(path, doc, 'line one\nline two')
+    assert path.read_text().startswith('# line one\n# line two\n')
+    table = load_gains(path)
+    for joint in ACTUATED_JOINTS:
+        gains = gains_for(law, joint, table)
+        jt = joint.split('_', 1)[1]
+        for key in search_space(law):
+            value = getattr(gains, 'lam' if key == 'lambda' else key)
+            assert value == params[f'{jt}.{key}'], (joint, key)
+    # the other laws keep Table 3's values
+    other = 'mfc' if law != 'mfc' else 'nftsmc'
+    table3 = load_gains(table3_gains_path())
+    assert gains_for(other, 'left_hip_fe', table) == gains_for(other, 'left_hip_fe', table3)
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def _tune(tmp_path, *extra, law='mfc'):
+    return ['--controller', law, '--scenario', 'rehab', '--seed', '3', '--out',
+            str(tmp_path / 'out'), '--quiet', *extra]
+
+
+@pytest.mark.parametrize('args, word', [
+    (['--controller', 'pid', '--trials', '2', '--seed', '1', '--out', 'x'], "unknown law 'pid'"),
+    (['--controller', 'mfc', '--scenario', 'moon', '--trials', '2', '--seed', '1', '--out', 'x'],
+     "unknown scenario 'moon'"),
+    (['--controller', 'mfc', '--trials', '0', '--seed', '1', '--out', 'x'], '--trials'),
+    (['--controller', 'mfc', '--trials', '2', '--seed', '1', '--out', 'x', '--workers', '0'],
+     '--workers'),
+    (['--controller', 'mfc', '--trials', '2', '--seed', '1', '--out', 'x', '--duration', '-1'],
+     '--duration'),
+    (['--controller', 'mfc', '--trials', '2', '--seed', '1', '--out', 'x', '--start',
+      'missing.yaml'], 'missing.yaml does not exist'),
+])
+def test_usage_errors_exit_2_with_one_line(tmp_path, capsys, monkeypatch, args, word):
+    monkeypatch.chdir(tmp_path)
+    assert tune.main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith('tune: error:') and word in err and '\n' not in err
+    assert not (tmp_path / 'x').exists()
+
+
+def test_unreachable_cluster_fails_fast(tmp_path, capsys):
+    t0 = time.monotonic()
+    code = tune.main(_tune(tmp_path, '--trials', '2', '--address', f'127.0.0.1:{_free_port()}'))
+    assert code == 2 and time.monotonic() - t0 < 60
+    err = capsys.readouterr().err.strip()
+    assert 'no Ray cluster answers at 127.0.0.1:' in err and '\n' not in err
+
+
+def _rows(path):
+    with open(path, newline='') as stream:
+        return list(csv.DictReader(stream))
+
+
+@pytest.mark.slow
+def test_same_seed_gives_the_same_best_and_resume_continues(tmp_path, capsys):
+    short = ('--duration', '0.6', '--switch-at', '0.3', '--workers', '1', '--start', 'table3')
+    assert tune.main(_tune(tmp_path / 'a', '--trials', '4', *short)) == 0
+    assert tune.main(_tune(tmp_path / 'b', '--trials', '2', *short)) == 0
+    # an existing tune is not overwritten...
+    assert tune.main(_tune(tmp_path / 'b', '--trials', '4', *short)) == 2
+    assert 'use --resume' in capsys.readouterr().err
+    # ...but continued: 2 more trials
+    assert tune.main(_tune(tmp_path / 'b', '--trials', '4', '--resume', *short)) == 0
+    a, b = tmp_path / 'a' / 'out', tmp_path / 'b' / 'out'
+    for name in ('journal.log', 'best.yaml', 'trials.csv', 'convergence.png', 'tune.json'):
+        assert (a / name).is_file(), name
+    rows_a, rows_b = _rows(a / 'trials.csv'), _rows(b / 'trials.csv')
+    assert [r['trial'] for r in rows_a] == ['0', '1', '2', '3']
+    assert list(rows_a[0])[:7] == list(tune.CSV_COLUMNS)
+    assert list(rows_a[0])[7:] == tune.parameter_names('mfc')
+    # before the resume, the same seed drew the same trials (wall time aside)
+    timeless = lambda rows: [{k: v for k, v in r.items() if k != 'wall_s'} for r in rows]
+    assert timeless(rows_b[:2]) == timeless(rows_a[:2])
+    assert len(rows_b) == 4
+    # determinism: a second tune with the same seed and --workers 1 writes the same best.yaml
+    assert tune.main(_tune(tmp_path / 'c', '--trials', '4', *short)) == 0
+    strip = lambda text: [ln for ln in text.splitlines() if not ln.startswith('# Written')]
+    assert strip((a / 'best.yaml').read_text()) == \
+        strip((tmp_path / 'c' / 'out' / 'best.yaml').read_text())
+    summary = json.loads((a / 'tune.json').read_text())
+    best = min((r for r in rows_a if r['status'] == 'ok'), key=lambda r: float(r['objective']))
+    assert summary['best']['trial'] == int(best['trial'])
+    assert math.isclose(summary['best']['objective'], float(best['objective']))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('law', LAWS)
+def test_committed_tuned_gains_reproduce_the_start_of_their_trial_sequence(tmp_path, law):
+    """Re-run the first 2 trials of the committed rehab tune (full 8 s runs)."""
+    gains = tuned_gains_path('rehab', law)
+    committed = gains.with_suffix('.trials.csv')
+    header = gains.read_text().splitlines()[:3]
+    command = next(line for line in header if line.startswith('# Command: '))
+    args = command.split('ros2 run exo_control tune ', 1)[1].split()
+    assert args[-2:] == ['--out', 'DIR']
+    args = args[:-2]
+    seed = args[args.index('--seed') + 1]
+    start = args[args.index('--start') + 1]
+    assert start == 'table3'
+    code = tune.main(['--controller', law, '--scenario', 'rehab', '--trials', '2', '--seed', seed,
+                      '--start', start, '--workers', '1', '--out', str(tmp_path / 'out'),
+                      '--quiet'])
+    assert code == 0 or code == 1  # 1: no trial succeeded among the first two (allowed)
+    fresh, old = _rows(tmp_path / 'out' / 'trials.csv'), _rows(committed)[:2]
+    drop = ('wall_s',)
+    assert [{k: v for k, v in r.items() if k not in drop} for r in fresh] == \
+        [{k: v for k, v in r.items() if k not in drop} for r in old]
+    # the committed file's header states the objective value of its best trial
+    best = min((r for r in _rows(committed) if r['status'] == 'ok'),
+               key=lambda r: float(r['objective']))
+    assert f"best trial {best['trial']}: objective {float(best['objective']):.6g}" in \
+        '\n'.join(header)
