@@ -176,6 +176,8 @@ def no_tuned(monkeypatch, tmp_path):
     (['--domain-base', '-1'], '--domain-base -1: expected 0..232'),
     (['--domain-base', '1.5'], "argument --domain-base: invalid int value: '1.5'"),
     (['--workers', '0'], '--workers 0: expected >= 1'),
+    (['--address', '127.0.0.1:1'], '--address: no Ray cluster answers at 127.0.0.1:1'),
+    (['--address', 'localhost:x'], "--address: 'localhost:x' is not host:port"),
     (['--bogus'], 'unrecognized arguments: --bogus'),
 ])
 def test_bad_arguments_exit_2_with_one_line(args, match, capsys, tmp_path):

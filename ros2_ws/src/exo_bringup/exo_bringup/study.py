@@ -1025,6 +1025,12 @@ def _check_args(ns) -> None:
     elif not DOMAIN_MIN <= ns.domain_base <= DOMAIN_MAX:
         raise StudyError(f'--domain-base {ns.domain_base}: expected {DOMAIN_MIN}..{DOMAIN_MAX}')
     ns.address = ns.address or os.environ.get('RAY_ADDRESS') or None
+    if ns.address:  # fail fast, before any output
+        from exo_control.tune import TuneError, check_address
+        try:
+            check_address(ns.address)
+        except TuneError as exc:
+            raise StudyError(str(exc)) from None
     stamp = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
     ns.out = Path(os.path.abspath(ns.out or os.path.join('runs', f'study_{stamp}')))
     if ns.out.exists() and not ns.out.is_dir():
