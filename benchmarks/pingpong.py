@@ -19,9 +19,9 @@ Two roles, run as separate processes in the same ROS domain:
     stamp (zero effort, zero record). With ``--sim-time`` (default, like the graph's
     controllers) every node also runs on /clock (rclpy's time source subscribes to it).
 
-Same topics, types, QoS profiles (:mod:`exo_description.interfaces`), message builders
+Same topics, types, QoS profiles (:mod:`exo_graph.contract`, :mod:`exo_graph.qos`), message builders
 (:mod:`exo_sim.messages`, :mod:`exo_control.messages`), executor and spin loop
-(:func:`exo_description.runtime.run_nodes`, i.e. ``make_executor()`` + ``spin_once``) as the
+(:func:`exo_graph.runtime.run_nodes`, i.e. ``make_executor()`` + ``spin_once``) as the
 graph's nodes. Ctrl-C (SIGINT) ends either role with exit 0.
 """
 
@@ -62,7 +62,7 @@ def _parser() -> argparse.ArgumentParser:
                      help='nodes on the wall clock (no /clock subscriptions)')
     for role in (sim, ctl):
         role.add_argument('--executor', choices=('default', 'single'), default='default',
-                          help='default: exo_description.runtime.make_executor() (the '
+                          help='default: exo_graph.runtime.make_executor() (the '
                                "graph's EventsExecutor); single: rclpy's "
                                'SingleThreadedExecutor (diagnostic)')
     return parser
@@ -89,8 +89,9 @@ def _make_sim_node(joints: Sequence[str], steps: int, wait_states: bool, stall_l
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
-    from exo_description import interfaces as itf
-    from exo_description.interfaces import stamp_ns_of
+    from exo_graph import contract
+    from exo_graph import qos as graph_qos
+    from exo_graph.stamps import stamp_ns_of
     from exo_description.model import ALL_JOINTS
     from exo_sim.messages import clock_msg, joint_state_msg
 
@@ -114,19 +115,19 @@ def _make_sim_node(joints: Sequence[str], steps: int, wait_states: bool, stall_l
             self.max_wait_step = -1
             self.first_wait = None
             self.q = tuple(0.0 for _ in ALL_JOINTS)
-            self.clock_pub = self.create_publisher(Clock, itf.CLOCK_TOPIC, itf.CLOCK_QOS)
-            self.state_pub = self.create_publisher(JointState, itf.JOINT_STATES_TOPIC,
-                                                   itf.JOINT_STATES_QOS)
+            self.clock_pub = self.create_publisher(Clock, contract.CLOCK_TOPIC, graph_qos.CLOCK_QOS)
+            self.state_pub = self.create_publisher(JointState, contract.JOINT_STATES_TOPIC,
+                                                   graph_qos.JOINT_STATES_QOS)
             self.cmd_subs = []
             self.st_subs = []
             for j in self.joints:
                 self.cmd_subs.append(self.create_subscription(
-                    JointState, itf.effort_command_topic(j), self._on_command,
-                    itf.EFFORT_COMMAND_QOS))
+                    JointState, contract.effort_command_topic(j), self._on_command,
+                    graph_qos.EFFORT_COMMAND_QOS))
                 if wait_states:
                     self.st_subs.append(self.create_subscription(
-                        Float64MultiArray, itf.controller_state_topic(j),
-                        lambda msg, j=j: self._on_state(j, msg), itf.CONTROLLER_STATE_QOS))
+                        Float64MultiArray, contract.controller_state_topic(j),
+                        lambda msg, j=j: self._on_state(j, msg), graph_qos.CONTROLLER_STATE_QOS))
             steady = RosClock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(0.02, self._watchdog, clock=steady)
             self.get_logger().info(f'ping-pong sim: {steps} steps, {len(self.joints)} joints, '
@@ -135,7 +136,7 @@ def _make_sim_node(joints: Sequence[str], steps: int, wait_states: bool, stall_l
 
         def _discovered(self) -> bool:
             subs = {i.node_name for i in
-                    self.get_subscriptions_info_by_topic(itf.JOINT_STATES_TOPIC)}
+                    self.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)}
             if not all('pingpong_' + j in subs for j in self.joints):
                 return False
             if self.state_pub.get_subscription_count() < len(self.joints):
@@ -235,8 +236,9 @@ def _make_controller_nodes(joints: Sequence[str], sim_time: bool) -> list:
     from std_msgs.msg import Float64MultiArray
 
     from exo_control.messages import controller_state_msg, effort_command_msg
-    from exo_description import interfaces as itf
-    from exo_description.interfaces import stamp_ns_of
+    from exo_graph import contract
+    from exo_graph import qos as graph_qos
+    from exo_graph.stamps import stamp_ns_of
 
     class PingPongController(Node):
         """Answers each /joint_states sample with an effort command and a controller state."""
@@ -245,13 +247,13 @@ def _make_controller_nodes(joints: Sequence[str], sim_time: bool) -> list:
             super().__init__('pingpong_' + joint, parameter_overrides=[
                 Parameter('use_sim_time', Parameter.Type.BOOL, sim_time)])
             self.joint = joint
-            self.cmd_pub = self.create_publisher(JointState, itf.effort_command_topic(joint),
-                                                 itf.EFFORT_COMMAND_QOS)
+            self.cmd_pub = self.create_publisher(JointState, contract.effort_command_topic(joint),
+                                                 graph_qos.EFFORT_COMMAND_QOS)
             self.state_pub = self.create_publisher(Float64MultiArray,
-                                                   itf.controller_state_topic(joint),
-                                                   itf.CONTROLLER_STATE_QOS)
-            self.create_subscription(JointState, itf.JOINT_STATES_TOPIC, self._on_state,
-                                     itf.JOINT_STATES_QOS)
+                                                   contract.controller_state_topic(joint),
+                                                   graph_qos.CONTROLLER_STATE_QOS)
+            self.create_subscription(JointState, contract.JOINT_STATES_TOPIC, self._on_state,
+                                     graph_qos.JOINT_STATES_QOS)
 
         def _on_state(self, msg) -> None:
             stamp = stamp_ns_of(msg.header.stamp)
@@ -286,7 +288,7 @@ def main(args: Optional[Sequence[str]] = None) -> int:
               file=sys.stderr)
         return 2
 
-    from exo_description import runtime
+    from exo_graph import runtime
 
     if ns.executor == 'single':
         # run_nodes() looks make_executor up in its module: swap in the classic executor

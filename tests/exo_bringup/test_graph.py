@@ -23,7 +23,8 @@ from graph import Observer, launch, ros2_run
 
 from exo_control import experiment
 from exo_control.bag import open_bag
-from exo_description import interfaces as itf
+from exo_graph import contract
+from exo_graph import qos as graph_qos
 from exo_description.model import ACTUATED_JOINTS
 from exo_description.scenario import load_scenario
 from exo_gait.gait import BaseGait, GaitReference, ModeSwitch, load_gait_config
@@ -61,7 +62,7 @@ KEEP_ALL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPol
 def _run_lockstep(domain, duration, switch_at=None, layout='composed', controller='mfanftsmc'):
     """Run the lockstep graph to its end; return the raw /joint_states bytes observed."""
     obs = Observer(domain)
-    obs.record(itf.JOINT_STATES_TOPIC, JointState, KEEP_ALL, raw=True)
+    obs.record(contract.JOINT_STATES_TOPIC, JointState, KEEP_ALL, raw=True)
     args = [f'duration:={duration}', f'layout:={layout}', f'controller:={controller}',
             'wait_for:=test_observer']
     if switch_at is not None:
@@ -71,8 +72,8 @@ def _run_lockstep(domain, duration, switch_at=None, layout='composed', controlle
         graph.wait_for_line(r'discovery complete: simulation starts')
         steps = int(round(duration * 1000))
         code = graph.wait(timeout=900)
-        obs.wait_until(lambda: len(obs.get(itf.JOINT_STATES_TOPIC)) >= steps, timeout=30,
-                       what=f'{steps} /joint_states (got {len(obs.get(itf.JOINT_STATES_TOPIC))}'
+        obs.wait_until(lambda: len(obs.get(contract.JOINT_STATES_TOPIC)) >= steps, timeout=30,
+                       what=f'{steps} /joint_states (got {len(obs.get(contract.JOINT_STATES_TOPIC))}'
                             f'); graph output:\n{graph.output[-3000:]}')
     finally:
         graph.kill_group()
@@ -81,7 +82,7 @@ def _run_lockstep(domain, duration, switch_at=None, layout='composed', controlle
     graph.assert_no_traceback()
     assert re.search(r'run complete: %d steps' % int(round(duration * 1000)), graph.output)
     assert graph.output.count('process has finished cleanly') >= 3, graph.output
-    return obs.get(itf.JOINT_STATES_TOPIC)
+    return obs.get(contract.JOINT_STATES_TOPIC)
 
 
 @pytest.mark.slow
@@ -110,10 +111,10 @@ def test_separate_layout_equals_composed(ros_domain_id, tmp_path):
 
 def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
     obs = Observer(ros_domain_id)
-    obs.record(itf.CLOCK_TOPIC, Clock, itf.CLOCK_QOS)
-    obs.record(itf.MODE_TOPIC, String, itf.MODE_QOS)
-    obs.record(itf.REFERENCE_TOPIC, JointTrajectory, itf.REFERENCE_QOS)
-    obs.record(itf.JOINT_STATES_TOPIC, JointState, itf.JOINT_STATES_QOS)
+    obs.record(contract.CLOCK_TOPIC, Clock, graph_qos.CLOCK_QOS)
+    obs.record(contract.MODE_TOPIC, String, graph_qos.MODE_QOS)
+    obs.record(contract.REFERENCE_TOPIC, JointTrajectory, graph_qos.REFERENCE_QOS)
+    obs.record(contract.JOINT_STATES_TOPIC, JointState, graph_qos.JOINT_STATES_QOS)
     # runs until stopped (SIGINT below), and step 0 waits for this observer: the intention's
     # timing never races the end of the run or the observer's discovery
     graph = launch('controller:=mfc', 'wait_for:=test_observer')
@@ -123,23 +124,23 @@ def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
         graph.wait_for_line(r'discovery complete: simulation starts')
 
         def now():
-            clocks = obs.get(itf.CLOCK_TOPIC)
+            clocks = obs.get(contract.CLOCK_TOPIC)
             return clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9 if clocks else -1.0
 
         obs.wait_until(lambda: now() >= 0.3, what='sim time 0.3 s')
-        obs.publish(itf.INTENTION_TOPIC, String(data='medium'), itf.INTENTION_QOS)
+        obs.publish(contract.INTENTION_TOPIC, String(data='medium'), graph_qos.INTENTION_QOS)
         graph.wait_for_line(r"refusing intention 'medium': accepted values are fast, slow")
         obs.wait_until(lambda: now() >= 0.5, what='sim time 0.5 s')
         # readiness by first message: the latched mode reaches the observer once discovered
-        obs.wait_until(lambda: obs.get(itf.MODE_TOPIC), timeout=30, what='the latched /gait/mode')
-        assert [m.data for m in obs.get(itf.MODE_TOPIC)] == ['slow']
+        obs.wait_until(lambda: obs.get(contract.MODE_TOPIC), timeout=30, what='the latched /gait/mode')
+        assert [m.data for m in obs.get(contract.MODE_TOPIC)] == ['slow']
         sent_at = now()
-        obs.publish(itf.INTENTION_TOPIC, String(data='fast'), itf.INTENTION_QOS)
+        obs.publish(contract.INTENTION_TOPIC, String(data='fast'), graph_qos.INTENTION_QOS)
         line = graph.wait_for_line(r'switch to fast mode scheduled at t = ([0-9.]+) s '
                                    r'\(intention received at t = ([0-9.]+) s\)')
         found = re.search(r't = ([0-9.]+) s \(intention received at t = ([0-9.]+) s', line)
         ts, received = float(found.group(1)), float(found.group(2))
-        obs.wait_until(lambda: [m.data for m in obs.get(itf.MODE_TOPIC)][-1:] == ['fast'],
+        obs.wait_until(lambda: [m.data for m in obs.get(contract.MODE_TOPIC)][-1:] == ['fast'],
                        timeout=300, what='/gait/mode fast')
         # some fast-mode reference too, then stop
         obs.wait_until(lambda: now() >= ts + switch_length + 0.5, what='0.5 s of fast mode')
@@ -151,13 +152,13 @@ def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
     graph.assert_no_traceback()
     # the switch falls at the first uncovered instant, within 100 ms of the message's arrival
     assert sent_at <= received <= ts <= received + 0.1
-    assert [m.data for m in obs.get(itf.MODE_TOPIC)] == ['slow', 'transition', 'fast']
+    assert [m.data for m in obs.get(contract.MODE_TOPIC)] == ['slow', 'transition', 'fast']
     # the published reference is eqs. (25)-(26) with that Ts, and the base gait before it
     params, switch = load_gait_config(gait_file)
     base = BaseGait(params)
     expected = GaitReference(base, ModeSwitch(switch_time=ts, **switch))
     checked = 0
-    for msg in obs.get(itf.REFERENCE_TOPIC):
+    for msg in obs.get(contract.REFERENCE_TOPIC):
         t0 = _stamp(msg)
         for i, pt in enumerate(msg.points[::5]):
             t = (t0 + 5 * i * 1_000_000) / 1e9
@@ -171,8 +172,8 @@ def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
 def test_realtime_killed_controller_gets_safe_torque_off(ros_domain_id):
     from diagnostic_msgs.msg import DiagnosticArray
     obs = Observer(ros_domain_id)
-    obs.record(itf.SIM_STATUS_TOPIC, DiagnosticArray, itf.SIM_STATUS_QOS)
-    obs.record(itf.CLOCK_TOPIC, Clock, itf.CLOCK_QOS)
+    obs.record(contract.SIM_STATUS_TOPIC, DiagnosticArray, graph_qos.SIM_STATUS_QOS)
+    obs.record(contract.CLOCK_TOPIC, Clock, graph_qos.CLOCK_QOS)
     others = [j for j in ACTUATED_JOINTS if j != 'left_knee_fe']
     procs = [
         ros2_run('sim', 'exo_sim', 'sim_node', '--ros-args', '-p', 'mode:=realtime'),
@@ -185,7 +186,7 @@ def test_realtime_killed_controller_gets_safe_torque_off(ros_domain_id):
     sim, gait, knee, rest = procs
 
     def off_steps():
-        status = obs.get(itf.SIM_STATUS_TOPIC)
+        status = obs.get(contract.SIM_STATUS_TOPIC)
         if not status:
             return -1
         values = {kv.key: kv.value for kv in status[-1].status[0].values}
@@ -193,14 +194,14 @@ def test_realtime_killed_controller_gets_safe_torque_off(ros_domain_id):
 
     try:
         sim.wait_for_line(r'discovery complete: simulation starts')
-        obs.wait_until(lambda: len(obs.get(itf.CLOCK_TOPIC)) > 500, what='0.5 s of realtime')
+        obs.wait_until(lambda: len(obs.get(contract.CLOCK_TOPIC)) > 500, what='0.5 s of realtime')
         knee.signal(signal.SIGKILL)
         assert knee.wait(10) == -signal.SIGKILL
-        n_clock = len(obs.get(itf.CLOCK_TOPIC))
+        n_clock = len(obs.get(contract.CLOCK_TOPIC))
         obs.wait_until(lambda: off_steps() > 0, timeout=60,
                        what='safe torque off counted on /sim/status')
         # the simulator keeps running
-        obs.wait_until(lambda: len(obs.get(itf.CLOCK_TOPIC)) > n_clock + 500,
+        obs.wait_until(lambda: len(obs.get(contract.CLOCK_TOPIC)) > n_clock + 500,
                        what='the simulator still stepping')
         codes = {p.name: p.stop() for p in (rest, gait, sim)}
     finally:

@@ -23,7 +23,7 @@ from graph import launch
 
 from exo_control import experiment
 from exo_control.bag import message_definition, open_bag
-from exo_description import interfaces as itf
+from exo_graph import contract
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
@@ -33,9 +33,9 @@ SWITCH_AT = 4.0
 STEPS = 8000
 STEP_NS = 1_000_000
 #: Topics the lockstep graph publishes once per step.
-PER_STEP = ([itf.CLOCK_TOPIC, itf.JOINT_STATES_TOPIC]
-            + [itf.effort_command_topic(j) for j in ACTUATED_JOINTS]
-            + [itf.controller_state_topic(j) for j in ACTUATED_JOINTS])
+PER_STEP = ([contract.CLOCK_TOPIC, contract.JOINT_STATES_TOPIC]
+            + [contract.effort_command_topic(j) for j in ACTUATED_JOINTS]
+            + [contract.controller_state_topic(j) for j in ACTUATED_JOINTS])
 
 
 def _domain(config) -> int:
@@ -155,11 +155,11 @@ def test_counts_stamps_and_nothing_lost(graph, graph_messages):
     expected = [k * STEP_NS for k in range(STEPS)]
     for topic in PER_STEP:
         assert len(graph_messages[topic]) == STEPS, topic
-    for topic in [itf.JOINT_STATES_TOPIC] + [itf.effort_command_topic(j)
+    for topic in [contract.JOINT_STATES_TOPIC] + [contract.effort_command_topic(j)
                                              for j in ACTUATED_JOINTS]:
         # exactly 1 ms apart, none missing, none repeated
         assert [_cdr_stamp(d) for d in graph_messages[topic]] == expected, topic
-    states = graph_messages[itf.JOINT_STATES_TOPIC]
+    states = graph_messages[contract.JOINT_STATES_TOPIC]
     for k in (0, 1, STEPS // 2, STEPS - 1):
         msg = deserialize_message(states[k], JointState)
         assert _stamp(msg) == k * STEP_NS and list(msg.name) == list(ALL_JOINTS)
@@ -173,7 +173,7 @@ def _rosbags_decode(path):
         for connection, _, raw in reader.messages():
             msg = reader.deserialize(raw, connection.msgtype)
             counts[connection.topic] += 1
-            if connection.topic == itf.JOINT_STATES_TOPIC:
+            if connection.topic == contract.JOINT_STATES_TOPIC:
                 states.append(msg)
     return counts, states
 
@@ -187,7 +187,7 @@ def _mcap_decode(path):
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, _, msg in reader.iter_decoded_messages():
             counts[channel.topic] += 1
-            if channel.topic == itf.JOINT_STATES_TOPIC:
+            if channel.topic == contract.JOINT_STATES_TOPIC:
                 states.append(msg)
     return counts, states
 
@@ -196,7 +196,7 @@ def _check_independent_decoding(path, mcap_file, steps=STEPS):
     with open_bag(path) as reader:
         want = {name: t.count for name, t in reader.topics.items() if t.count}
         ours = [deserialize_message(m.data, JointState)
-                for m in reader.messages(topics=[itf.JOINT_STATES_TOPIC])]
+                for m in reader.messages(topics=[contract.JOINT_STATES_TOPIC])]
     for decode, target in ((_rosbags_decode, path), (_mcap_decode, mcap_file)):
         counts, states = decode(target)
         assert dict(counts) == want, decode.__name__
@@ -223,7 +223,7 @@ def test_schema_texts_are_rosbag2_definitions_and_parse(graph):
         summary = make_reader(stream).get_summary()
     schemas = {s.id: s for s in summary.schemas.values()}
     assert {schemas[c.schema_id].name for c in summary.channels.values()} >= {
-        itf.JOINT_STATES_TYPE, itf.CLOCK_TYPE, itf.CONTROLLER_STATE_TYPE, itf.REFERENCE_TYPE}
+        contract.JOINT_STATES_TYPE, contract.CLOCK_TYPE, contract.CONTROLLER_STATE_TYPE, contract.REFERENCE_TYPE}
     assert all(c.message_encoding == 'cdr' for c in summary.channels.values())
     for schema in schemas.values():
         text = schema.data.decode()
@@ -236,7 +236,7 @@ def test_schema_texts_are_rosbag2_definitions_and_parse(graph):
 def test_graph_messages_equal_the_in_process_experiment(graph_messages, experiment_bag):
     exp = _by_topic(experiment_bag)
     assert set(exp) == set(PER_STEP)
-    got, want = graph_messages[itf.JOINT_STATES_TOPIC], exp[itf.JOINT_STATES_TOPIC]
+    got, want = graph_messages[contract.JOINT_STATES_TOPIC], exp[contract.JOINT_STATES_TOPIC]
     assert len(got) == len(want) == STEPS
     for a, b in zip(got[::97] + got[-1:], want[::97] + want[-1:]):  # the values ...
         a, b = deserialize_message(a, JointState), deserialize_message(b, JointState)

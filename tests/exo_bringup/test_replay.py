@@ -22,7 +22,7 @@ from procs import Process
 from exo_bringup import replay
 from exo_control import experiment
 from exo_control.bag import BagWriter, open_bag
-from exo_description import interfaces as itf
+from exo_graph import contract
 from exo_description.model import ACTUATED_JOINTS
 
 DEADLINE = 300.0
@@ -67,7 +67,7 @@ def _recorded_efforts(bag_path, joint):
     from sensor_msgs.msg import JointState
     with open_bag(bag_path) as reader:
         return [deserialize_message(m.data, JointState).effort[0]
-                for m in reader.messages(topics=[itf.effort_command_topic(joint)])]
+                for m in reader.messages(topics=[contract.effort_command_topic(joint)])]
 
 
 # -------------------------------------------------------------------------------------------

@@ -9,7 +9,7 @@ from sensor_msgs.msg import JointState
 
 from graph import Observer, launch
 
-from exo_description import interfaces as itf
+from exo_graph import contract
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
 from exo_gait.gait import BaseGait, GaitReference, load_gait_config
 from exo_sim.noise import MeasurementNoise
@@ -24,21 +24,21 @@ NOISE = {'q_std': 0.01, 'qdot_std': 0.1, 'seed': 7}
 def _run(domain):
     """A short lockstep run with noise; the raw /joint_states."""
     obs = Observer(domain)
-    obs.record(itf.JOINT_STATES_TOPIC, JointState, KEEP_ALL, raw=True)
+    obs.record(contract.JOINT_STATES_TOPIC, JointState, KEEP_ALL, raw=True)
     graph = launch(f'duration:={DURATION}', 'controller:=mfc', 'wait_for:=test_observer',
                    f'noise_q_std:={NOISE["q_std"]}', f'noise_qdot_std:={NOISE["qdot_std"]}',
                    f'noise_seed:={NOISE["seed"]}')
     steps = int(round(DURATION * 1000))
     try:
         code = graph.wait(timeout=300)
-        obs.wait_until(lambda: len(obs.get(itf.JOINT_STATES_TOPIC)) >= steps, timeout=30,
+        obs.wait_until(lambda: len(obs.get(contract.JOINT_STATES_TOPIC)) >= steps, timeout=30,
                        what=f'{steps} /joint_states; graph output:\n{graph.output[-3000:]}')
     finally:
         graph.kill_group()
         obs.close()
     assert code == 0, graph.output
     graph.assert_no_traceback()
-    return obs.get(itf.JOINT_STATES_TOPIC)
+    return obs.get(contract.JOINT_STATES_TOPIC)
 
 
 def test_noise_on_published_states_and_lockstep_stays_deterministic(ros_domain_id):

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>exo_description</exec_depend>
+  <exec_depend>exo_graph</exec_depend>
   <exec_depend>exo_sim</exec_depend>
   <exec_depend>exo_gait</exec_depend>
   <exec_depend>rclpy</exec_depend>

@@ -133,11 +133,12 @@ def recorded_topics() -> List[str]:
     """The topics a bag needs for the report: every joint's controller_state and
     effort_command, ``/clock`` and ``/gait/mode`` (``/joint_states`` the simulator waits for
     itself)."""
-    from exo_description import interfaces as itf
+    from exo_graph import contract
+    from exo_graph import qos as graph_qos
     from exo_description.model import ACTUATED_JOINTS
-    topics = [itf.CLOCK_TOPIC, itf.MODE_TOPIC]
+    topics = [contract.CLOCK_TOPIC, contract.MODE_TOPIC]
     for j in ACTUATED_JOINTS:
-        topics += [itf.controller_state_topic(j), itf.effort_command_topic(j)]
+        topics += [contract.controller_state_topic(j), contract.effort_command_topic(j)]
     return topics
 
 
@@ -185,7 +186,8 @@ def run_graph(cmd: Sequence[str], *, duration: float, intention_at: Optional[flo
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, String
 
-    from exo_description import interfaces as itf
+    from exo_graph import contract
+    from exo_graph import qos as graph_qos
     from exo_description.model import ACTUATED_JOINTS
 
     say = say or _stderr('main_job')
@@ -199,12 +201,12 @@ def run_graph(cmd: Sequence[str], *, duration: float, intention_at: Optional[flo
     now = [0.0]
     if collect:
         for j in ACTUATED_JOINTS:
-            node.create_subscription(Float64MultiArray, itf.controller_state_topic(j),
+            node.create_subscription(Float64MultiArray, contract.controller_state_topic(j),
                                      lambda m, j=j: rows[j].append(tuple(m.data)), keep_all)
-    node.create_subscription(Clock, itf.CLOCK_TOPIC,
+    node.create_subscription(Clock, contract.CLOCK_TOPIC,
                              lambda m: now.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9),
-                             itf.CLOCK_QOS)
-    intention = node.create_publisher(String, itf.INTENTION_TOPIC, itf.INTENTION_QOS)
+                             graph_qos.CLOCK_QOS)
+    intention = node.create_publisher(String, contract.INTENTION_TOPIC, graph_qos.INTENTION_QOS)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     # Step 0 is held (the simulator's wait_for needs this node's /joint_states subscription)
@@ -221,7 +223,7 @@ def run_graph(cmd: Sequence[str], *, duration: float, intention_at: Optional[flo
 
     def release_start() -> None:
         # only for the simulator's wait_for (discovery): raw, nothing is deserialised
-        node.create_subscription(JointState, itf.JOINT_STATES_TOPIC, lambda m: None,
+        node.create_subscription(JointState, contract.JOINT_STATES_TOPIC, lambda m: None,
                                  latest_only, raw=True)
 
     held = bool(needed or readers)

@@ -19,6 +19,8 @@ from rclpy.duration import Duration
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
 
+from exo_graph.contract import CLOCK_TOPIC
+
 #: Publisher queue depth used for playback (recorded offers carry no usable depth).
 PLAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
@@ -29,7 +31,6 @@ DEFAULT_CLOCK_HZ = 40.0
 ACK_TIMEOUT = 5.0
 #: Longest sleep between checks for a stop request, seconds.
 MAX_SLEEP = 0.05
-CLOCK_TOPIC = '/clock'
 
 
 def _same_compatibility(profiles: List[QoSProfile]) -> bool:
@@ -106,7 +107,7 @@ class Playback:
         self._clock_pub = None
         if clock_hz is not None:
             from rosgraph_msgs.msg import Clock
-            from exo_description.interfaces import CLOCK_QOS
+            from exo_graph.qos import CLOCK_QOS
             self._clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
             self._clock_msg = Clock()
         self.published = 0

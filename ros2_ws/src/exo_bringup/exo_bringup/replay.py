@@ -173,7 +173,8 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
         Regenerate the reference with exo_gait and this switch time (s; negative: no switch);
         only for bags without ``/gait/reference``.
     gait_config : path, optional
-        The gait YAML of that regeneration (the scenario's gait; default exo_gait's own).
+        The gait YAML of that regeneration (default: the gait of the bag's scenario, from its
+        metadata, else of the default scenario).
 
     Returns
     -------
@@ -187,7 +188,8 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
     from exo_control.bag import BagError, open_bag
-    from exo_description import interfaces as itf
+    from exo_graph import contract
+    from exo_graph import qos as graph_qos
 
     path = os.fspath(path)
     try:
@@ -195,20 +197,26 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
     except BagError as err:
         raise ReplayError(str(err)) from None
     with reader:
+        if gait_config is None and switch_at is not None:
+            from exo_description.scenario import ScenarioError, load_scenario
+            try:
+                gait_config = load_scenario(reader.custom_data.get('scenario')).gait_path
+            except ScenarioError as exc:
+                raise ReplayError(f'{path}: {exc}') from None
         topics = reader.topics
-        _check_type(path, topics, itf.JOINT_STATES_TOPIC, itf.JOINT_STATES_TYPE)
-        _check_type(path, topics, itf.REFERENCE_TOPIC, itf.REFERENCE_TYPE)
-        if not topics.get(itf.JOINT_STATES_TOPIC, None) or \
-                not topics[itf.JOINT_STATES_TOPIC].count:
+        _check_type(path, topics, contract.JOINT_STATES_TOPIC, contract.JOINT_STATES_TYPE)
+        _check_type(path, topics, contract.REFERENCE_TOPIC, contract.REFERENCE_TYPE)
+        if not topics.get(contract.JOINT_STATES_TOPIC, None) or \
+                not topics[contract.JOINT_STATES_TOPIC].count:
             raise ReplayError(f'{path}: no /joint_states messages (not a recording of the exo '
                               'graph)')
         available = [j for j in ACTUATED_JOINTS
-                     if topics.get(itf.effort_command_topic(j)) is not None
-                     and topics[itf.effort_command_topic(j)].count]
+                     if topics.get(contract.effort_command_topic(j)) is not None
+                     and topics[contract.effort_command_topic(j)].count]
         if joints:
             missing = [j for j in joints if j not in available]
             if missing:
-                raise ReplayError(f'{path}: no recorded {itf.effort_command_topic(missing[0])}'
+                raise ReplayError(f'{path}: no recorded {contract.effort_command_topic(missing[0])}'
                                   f' (joints with effort commands: '
                                   f'{", ".join(available) or "none"})')
             selected = [j for j in ACTUATED_JOINTS if j in joints]
@@ -218,10 +226,10 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
             raise ReplayError(f'{path}: no /<joint>/effort_command messages (not a recording '
                               'of the controller layer)')
         for j in selected:
-            _check_type(path, topics, itf.effort_command_topic(j), itf.EFFORT_COMMAND_TYPE)
-            _check_type(path, topics, itf.controller_state_topic(j), itf.CONTROLLER_STATE_TYPE)
-        has_reference = bool(topics.get(itf.REFERENCE_TOPIC)) and \
-            topics[itf.REFERENCE_TOPIC].count > 0
+            _check_type(path, topics, contract.effort_command_topic(j), contract.EFFORT_COMMAND_TYPE)
+            _check_type(path, topics, contract.controller_state_topic(j), contract.CONTROLLER_STATE_TYPE)
+        has_reference = bool(topics.get(contract.REFERENCE_TOPIC)) and \
+            topics[contract.REFERENCE_TOPIC].count > 0
         if has_reference and switch_at is not None:
             raise ReplayError(f'--switch-at: {path} records /gait/reference, which is replayed '
                               'as recorded (leave --switch-at out)')
@@ -232,11 +240,11 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
                               f'its controller_state does not record qddot_d, which {controller}'
                               ' uses; give --switch-at S to regenerate the reference with '
                               'exo_gait')
-        state_topics = {itf.controller_state_topic(j): j for j in selected}
-        cmd_topics = {itf.effort_command_topic(j): j for j in selected}
-        wanted = [itf.JOINT_STATES_TOPIC, *cmd_topics]
+        state_topics = {contract.controller_state_topic(j): j for j in selected}
+        cmd_topics = {contract.effort_command_topic(j): j for j in selected}
+        wanted = [contract.JOINT_STATES_TOPIC, *cmd_topics]
         if has_reference:
-            wanted.append(itf.REFERENCE_TOPIC)
+            wanted.append(contract.REFERENCE_TOPIC)
         if mode != 'recorded':
             wanted += [t for t in state_topics if t in topics]
         steps: List[Tuple[int, bytes]] = []
@@ -247,7 +255,7 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
         try:
             for message in reader.messages(topics=wanted):
                 topic = message.topic
-                if topic == itf.JOINT_STATES_TOPIC:
+                if topic == contract.JOINT_STATES_TOPIC:
                     msg = deserialize_message(message.data, JointState)
                     steps.append((_stamp_of(msg.header), message.data))
                 elif topic in cmd_topics:
@@ -259,7 +267,7 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
                     stamp = _stamp_of(msg.header)
                     efforts[joint].setdefault(stamp, msg.effort[0])
                     cmd_order[joint].append(stamp)
-                elif topic == itf.REFERENCE_TOPIC:
+                elif topic == contract.REFERENCE_TOPIC:
                     raw_chunks.append(message.data)
                 else:
                     ctrl_rows[state_topics[topic]].append(message.data)
@@ -330,11 +338,12 @@ def _reference_rows(path, joints, stamps, cmd_order, ctrl_rows, *, required: boo
     from rclpy.serialization import deserialize_message
     from std_msgs.msg import Float64MultiArray
     from exo_control.laws import FIELDS
-    from exo_description import interfaces as itf
+    from exo_graph import contract
+    from exo_graph import qos as graph_qos
     rows = {}
     for joint in joints:
         raw = ctrl_rows[joint]
-        topic = itf.controller_state_topic(joint)
+        topic = contract.controller_state_topic(joint)
         if not raw:
             if required:
                 raise ReplayError(f'{path}: no /gait/reference and no {topic} to rebuild the '
@@ -528,8 +537,9 @@ def _node_class():
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
-    from exo_description import interfaces as itf
-    from exo_description.interfaces import stamp_ns_of, time_msg
+    from exo_graph import contract
+    from exo_graph import qos as graph_qos
+    from exo_graph.stamps import stamp_ns_of, time_msg
 
     class ReplayNode(Node):
         """Publishes the recorded steps one at a time and checks the controllers' answers."""
@@ -557,17 +567,17 @@ def _node_class():
             self.next_progress = None
             #: Returns True once a stop (SIGINT/SIGTERM) was requested.
             self.stopping = lambda: False
-            self.clock_pub = self.create_publisher(Clock, itf.CLOCK_TOPIC, itf.CLOCK_QOS)
-            self.state_pub = self.create_publisher(JointState, itf.JOINT_STATES_TOPIC,
-                                                   itf.JOINT_STATES_QOS)
-            self.ref_pub = self.create_publisher(JointTrajectory, itf.REFERENCE_TOPIC,
-                                                 itf.REFERENCE_QOS)
+            self.clock_pub = self.create_publisher(Clock, contract.CLOCK_TOPIC, graph_qos.CLOCK_QOS)
+            self.state_pub = self.create_publisher(JointState, contract.JOINT_STATES_TOPIC,
+                                                   graph_qos.JOINT_STATES_QOS)
+            self.ref_pub = self.create_publisher(JointTrajectory, contract.REFERENCE_TOPIC,
+                                                 graph_qos.REFERENCE_QOS)
             self.cmd_subs = {}
             for joint in self.joints:
                 self.cmd_subs[joint] = self.create_subscription(
-                    JointState, itf.effort_command_topic(joint),
+                    JointState, contract.effort_command_topic(joint),
                     lambda msg, joint=joint: self._on_command(joint, msg),
-                    itf.EFFORT_COMMAND_QOS)
+                    graph_qos.EFFORT_COMMAND_QOS)
             self._clock_msg = Clock()
             steady = RosClock(clock_type=ClockType.STEADY_TIME)
             self._watch = self.create_timer(WATCHDOG_PERIOD_S, self._watchdog, clock=steady)
@@ -582,9 +592,9 @@ def _node_class():
         def _not_ready(self) -> List[str]:
             """Joints whose controller node is not discovered yet."""
             state_subs = {i.node_name for i in
-                          self.get_subscriptions_info_by_topic(itf.JOINT_STATES_TOPIC)}
+                          self.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)}
             ref_subs = {i.node_name for i in
-                        self.get_subscriptions_info_by_topic(itf.REFERENCE_TOPIC)}
+                        self.get_subscriptions_info_by_topic(contract.REFERENCE_TOPIC)}
             missing = [j for j in self.joints
                        if NODE_PREFIX + j not in state_subs or NODE_PREFIX + j not in ref_subs
                        or self.cmd_subs[j].get_publisher_count() < 1]
@@ -594,7 +604,7 @@ def _node_class():
             return missing
 
         def _start(self) -> None:
-            publishers = self.count_publishers(itf.JOINT_STATES_TOPIC)
+            publishers = self.count_publishers(contract.JOINT_STATES_TOPIC)
             if publishers > 1:
                 domain = os.environ.get('ROS_DOMAIN_ID', '0')
                 self._finish(1, f'{PROG}: error: another node publishes /joint_states on '
@@ -755,7 +765,7 @@ def split_ros_args(argv: Sequence[str]) -> Tuple[List[str], List[str]]:
 def parse_args(argv: Sequence[str]):
     """Parse and check the command line; ReplayError (exit 2) on a usage error."""
     from exo_control.laws import controller_names
-    from exo_description.runtime import cli_sets_parameter
+    from exo_graph.runtime import cli_sets_parameter
     own, ros_args = split_ros_args(argv)
     ns = build_parser().parse_args(own)
     if ns.controller is not None and ns.controller not in controller_names():
@@ -819,7 +829,7 @@ def run(ns, ros_args: Sequence[str]) -> int:
     import rclpy
     from rclpy.signals import SignalHandlerOptions
     from exo_bringup.recorder import StopRequest
-    from exo_description.runtime import make_executor
+    from exo_graph.runtime import make_executor
 
     controller, scenario = recorded_setup(ns.bag, ns.controller, ns.scenario)
     recording = load_recording(ns.bag, joints=ns.joints, controller=controller,

@@ -44,6 +44,10 @@ import numpy as np
 from exo_bringup import figures
 from exo_bringup.figures import AXES, FIGURES, Series, Switch
 from exo_description.model import ACTUATED_JOINTS, ACTUATED_LEG_JOINTS, ALL_JOINTS, SIDES
+from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, CONTROLLER_STATE_TYPE,
+                                EFFORT_COMMAND_TYPE, JOINT_STATES_TOPIC, JOINT_STATES_TYPE,
+                                MODE_TOPIC, MODE_TYPE, MODES, controller_state_topic,
+                                effort_command_topic)
 
 __all__ = ['ReportError', 'Run', 'main', 'parse_bag_arg', 'default_label', 'parse_zoom',
            'pair_stamps', 'stamps_from_log', 'align', 'switch_from_modes', 'ratio',
@@ -55,15 +59,6 @@ HTML_FILE = 'report.html'
 #: Every file the report writes (an existing one is only replaced with --overwrite).
 REPORT_FILES: Tuple[str, ...] = (METRICS_FILE, HTML_FILE) + tuple(f'{f}.png' for f in FIGURES)
 
-JOINT_STATES_TOPIC = '/joint_states'
-CLOCK_TOPIC = '/clock'
-MODE_TOPIC = '/gait/mode'
-JOINT_STATES_TYPE = 'sensor_msgs/msg/JointState'
-EFFORT_COMMAND_TYPE = 'sensor_msgs/msg/JointState'
-CONTROLLER_STATE_TYPE = 'std_msgs/msg/Float64MultiArray'
-MODE_TYPE = 'std_msgs/msg/String'
-CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
-MODES = ('slow', 'transition', 'fast')
 #: Progress lines per bag while reading.
 PROGRESS_STEPS = 10
 
@@ -73,16 +68,6 @@ _SWITCH_UNKNOWN = ('no /gait/mode topic in the bag: the switch time is unknown (
 
 class ReportError(Exception):
     """A usage error or an unusable bag; the message is one line (exit code 2)."""
-
-
-def controller_state_topic(joint: str) -> str:
-    """``/<joint>/controller_state``."""
-    return f'/{joint}/controller_state'
-
-
-def effort_command_topic(joint: str) -> str:
-    """``/<joint>/effort_command``."""
-    return f'/{joint}/effort_command'
 
 
 def _field_names() -> Tuple[str, ...]:

@@ -37,10 +37,11 @@ from exo_control.gains import gains_for, load_gains
 from exo_control.laws import StepRecord, controller_names, make_controller, tde_stability_ok
 from exo_control.messages import controller_state_msg, effort_command_msg
 from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
-from exo_description import interfaces as itf
-from exo_description.interfaces import stamp_ns_of
+from exo_graph import contract
+from exo_graph import qos as graph_qos
+from exo_graph.stamps import stamp_ns_of
 from exo_description.model import ACTUATED_JOINTS
-from exo_description.runtime import ProcessExit, run_nodes, sim_time_overrides
+from exo_graph.runtime import ProcessExit, run_nodes, sim_time_overrides
 from exo_gait.chunks import ReferenceBuffer
 from exo_gait.messages import msg_to_chunk
 
@@ -103,15 +104,15 @@ class JointControllerNode(Node):
         self._have_state = False
         self._last_log = {}
         self.commands_sent = 0
-        self.cmd_pub = self.create_publisher(JointState, itf.effort_command_topic(joint),
-                                             itf.EFFORT_COMMAND_QOS)
+        self.cmd_pub = self.create_publisher(JointState, contract.effort_command_topic(joint),
+                                             graph_qos.EFFORT_COMMAND_QOS)
         self.state_pub = self.create_publisher(Float64MultiArray,
-                                               itf.controller_state_topic(joint),
-                                               itf.CONTROLLER_STATE_QOS)
-        self.create_subscription(JointTrajectory, itf.REFERENCE_TOPIC, self._on_reference,
-                                 itf.REFERENCE_QOS)
-        self.create_subscription(JointState, itf.JOINT_STATES_TOPIC, self._on_state,
-                                 itf.JOINT_STATES_QOS)
+                                               contract.controller_state_topic(joint),
+                                               graph_qos.CONTROLLER_STATE_QOS)
+        self.create_subscription(JointTrajectory, contract.REFERENCE_TOPIC, self._on_reference,
+                                 graph_qos.REFERENCE_QOS)
+        self.create_subscription(JointState, contract.JOINT_STATES_TOPIC, self._on_state,
+                                 graph_qos.JOINT_STATES_QOS)
         self.get_logger().info(f'{controller} controller for {joint} ready '
                                f'(gains: {self.law.gains})')
 

@@ -27,10 +27,10 @@ from typing import Callable, Dict, Optional
 import numpy as np
 
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
+from exo_graph.contract import STEP_NS
 
 DEFAULT_DURATION = 8.0
 DEFAULT_SWITCH_AT = 4.0
-DT_NS = 1_000_000
 
 
 class ExperimentError(Exception):
@@ -50,7 +50,7 @@ def build_gait(switch_at: Optional[float], *, gait_config=None, blend: Optional[
 
 
 def build_controllers(controller: str, *, gains_path=None, joints=ACTUATED_JOINTS,
-                      dt: float = DT_NS / 1e9, overrides=None):
+                      dt: float = STEP_NS / 1e9, overrides=None):
     """One controller per joint, from the gains YAML (Table 3 by default)."""
     from exo_control.gains import gains_for, load_gains
     from exo_control.laws import make_controller
@@ -109,8 +109,8 @@ class Experiment:
         self.controller = controller
         self.duration = float(duration)
         self.switch_at = switch_at
-        self.steps = int(round(self.duration * 1e9 / DT_NS))
-        self.dt = DT_NS / 1e9
+        self.steps = int(round(self.duration * 1e9 / STEP_NS))
+        self.dt = STEP_NS / 1e9
         try:
             self.gait = build_gait(switch_at, gait_config=gait_config, blend=blend)
             self.controllers = build_controllers(controller, gains_path=gains_path,
@@ -165,7 +165,7 @@ class Experiment:
         wall0 = time.perf_counter()
         report_every = progress_every or max(1, int(round(1.0 / self.dt)))
         for k in range(self.steps):
-            stamp = k * DT_NS
+            stamp = k * STEP_NS
             state = plant.state()
             ref = gait.evaluate(stamp_to_time(stamp))
             q, qdot = state.q, state.qdot
@@ -192,15 +192,16 @@ class _BagEmitter:
 
     def __init__(self, writer, custom_data=None):
         from exo_control.bag import qos_profiles_yaml
-        from exo_description import interfaces as itf
+        from exo_graph import contract
+        from exo_graph import qos as graph_qos
         self.writer = writer
         for key, value in (custom_data or {}).items():
             writer.set_custom_data(key, value)
-        self._topics = [itf.CLOCK_TOPIC, itf.JOINT_STATES_TOPIC]
+        self._topics = [contract.CLOCK_TOPIC, contract.JOINT_STATES_TOPIC]
         for j in ACTUATED_JOINTS:
-            self._topics += [itf.effort_command_topic(j), itf.controller_state_topic(j)]
+            self._topics += [contract.effort_command_topic(j), contract.controller_state_topic(j)]
         for topic in self._topics:
-            type_name, qos = itf.GRAPH_TOPICS[topic]
+            type_name, qos = graph_qos.GRAPH_TOPICS[topic]
             writer.add_topic(topic, type_name, qos_yaml=qos_profiles_yaml([qos]))
         import types
         from exo_control.messages import controller_state_msg, effort_command_msg
@@ -209,8 +210,8 @@ class _BagEmitter:
         self._msgs = types.SimpleNamespace(
             clock_msg=clock_msg, joint_state_msg=joint_state_msg,
             effort_command_msg=effort_command_msg, controller_state_msg=controller_state_msg)
-        self._commands = [itf.effort_command_topic(j) for j in ACTUATED_JOINTS]
-        self._states = [itf.controller_state_topic(j) for j in ACTUATED_JOINTS]
+        self._commands = [contract.effort_command_topic(j) for j in ACTUATED_JOINTS]
+        self._states = [contract.controller_state_topic(j) for j in ACTUATED_JOINTS]
 
     def step(self, stamp, state, joints, recs):
         w, m = self.writer, self._msgs

@@ -15,7 +15,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from exo_control.laws import FIELDS
-from exo_description.interfaces import controller_state_topic, effort_command_topic, time_msg
+from exo_graph.contract import controller_state_topic, effort_command_topic
+from exo_graph.stamps import time_msg
 
 #: ``layout.dim[0].label`` of every controller_state message.
 CONTROLLER_STATE_LABEL = ','.join(FIELDS)

@@ -29,9 +29,9 @@ from typing import NamedTuple, Optional, Tuple
 
 from exo_description import kinematics
 from exo_description.model import ACTUATED_JOINTS, SIDES, load_dh, read_yaml_mapping
+from exo_graph.contract import MODES
 
 #: The three gait modes, as published on ``/gait/mode``.
-MODES = ('slow', 'transition', 'fast')
 #: Transient blends: as printed in eq. (25), or velocity-continuous.
 BLENDS = ('printed', 'smooth')
 

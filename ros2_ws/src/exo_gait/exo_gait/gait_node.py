@@ -25,16 +25,17 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
-from exo_description import interfaces as itf
-from exo_description.interfaces import stamp_ns_of
+from exo_graph import contract
+from exo_graph.contract import STEP_NS
+from exo_graph import qos as graph_qos
+from exo_graph.stamps import stamp_ns_of
 from exo_description.model import ACTUATED_JOINTS
-from exo_description.runtime import ProcessExit, run_nodes, sim_time_overrides
+from exo_graph.runtime import ProcessExit, run_nodes, sim_time_overrides
 from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_gait.chunks import chunk_from_reference
 from exo_gait.gait import BaseGait, GaitReference, ModeSwitch, load_gait_config
 from exo_gait.messages import chunk_to_msg
 
-STEP_NS = 1_000_000
 
 
 class GaitNode(Node):
@@ -71,15 +72,15 @@ class GaitNode(Node):
         self.reference = GaitReference(BaseGait(params))
         self.next_chunk_ns = 0
         self.mode: Optional[str] = None
-        self.ref_pub = self.create_publisher(JointTrajectory, itf.REFERENCE_TOPIC,
-                                             itf.REFERENCE_QOS)
-        self.mode_pub = self.create_publisher(String, itf.MODE_TOPIC, itf.MODE_QOS)
+        self.ref_pub = self.create_publisher(JointTrajectory, contract.REFERENCE_TOPIC,
+                                             graph_qos.REFERENCE_QOS)
+        self.mode_pub = self.create_publisher(String, contract.MODE_TOPIC, graph_qos.MODE_QOS)
         switch_at = float(self.get_parameter('switch_at').value)
         if switch_at >= 0.0:
             self._schedule(int(round(switch_at * 1e9)), 'parameter switch_at')
-        self.create_subscription(String, itf.INTENTION_TOPIC, self._on_intention,
-                                 itf.INTENTION_QOS)
-        self.create_subscription(Clock, itf.CLOCK_TOPIC, self._on_clock, itf.CLOCK_QOS)
+        self.create_subscription(String, contract.INTENTION_TOPIC, self._on_intention,
+                                 graph_qos.INTENTION_QOS)
+        self.create_subscription(Clock, contract.CLOCK_TOPIC, self._on_clock, graph_qos.CLOCK_QOS)
         self._publish_mode(0)
         self._fill(0)
 
@@ -91,9 +92,9 @@ class GaitNode(Node):
 
     def _on_intention(self, msg: String) -> None:
         value = msg.data.strip().lower()
-        if value not in itf.INTENTIONS:
+        if value not in contract.INTENTIONS:
             self.get_logger().warning(f'refusing intention {msg.data!r}: accepted values are '
-                                      f'{", ".join(itf.INTENTIONS)}; nothing changes')
+                                      f'{", ".join(contract.INTENTIONS)}; nothing changes')
             return
         now = self.get_clock().now().nanoseconds
         if value == 'slow':

@@ -11,7 +11,7 @@ from builtin_interfaces.msg import Duration
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from exo_gait.chunks import Chunk
-from exo_description.interfaces import stamp_ns_of, time_msg
+from exo_graph.stamps import stamp_ns_of, time_msg
 
 
 def _duration(ns: int) -> Duration:

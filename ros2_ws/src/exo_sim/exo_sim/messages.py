@@ -12,7 +12,7 @@ from typing import Sequence
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from exo_description.interfaces import stamp_ns_of, time_msg
+from exo_graph.stamps import stamp_ns_of, time_msg
 
 __all__ = ['JOINT_STATES_FRAME', 'clock_msg', 'joint_state_msg', 'stamp_ns_of', 'time_msg']
 

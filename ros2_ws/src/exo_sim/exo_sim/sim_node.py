@@ -48,11 +48,13 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from exo_description import interfaces as itf
-from exo_description.interfaces import stamp_ns_of
+from exo_graph import contract
+from exo_graph.contract import STEP_NS
+from exo_graph import qos as graph_qos
+from exo_graph.stamps import stamp_ns_of
 from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
-from exo_description.runtime import ProcessExit, run_nodes
+from exo_graph.runtime import ProcessExit, run_nodes
 from exo_gait.messages import msg_to_chunk
 from exo_sim.messages import clock_msg, joint_state_msg, time_msg
 from exo_sim.noise import MeasurementNoise
@@ -60,7 +62,6 @@ from exo_sim.noise import MeasurementNoise
 MODES = ('lockstep', 'realtime')
 #: The controller layer's node names are this prefix + the joint name.
 CONTROLLER_NODE_PREFIX = 'mfanftsmc_'
-STEP_NS = 1_000_000
 
 
 def _float_param(node: Node, name: str, default: float, description: str) -> float:
@@ -156,16 +157,16 @@ class SimNode(Node):
         self.safe_off_steps = {j: 0 for j in ACTUATED_JOINTS}
         self.missing_steps = {j: 0 for j in self.expected}
 
-        self.clock_pub = self.create_publisher(Clock, itf.CLOCK_TOPIC, itf.CLOCK_QOS)
-        self.state_pub = self.create_publisher(JointState, itf.JOINT_STATES_TOPIC,
-                                               itf.JOINT_STATES_QOS)
-        self.status_pub = self.create_publisher(DiagnosticArray, itf.SIM_STATUS_TOPIC,
-                                                itf.SIM_STATUS_QOS)
+        self.clock_pub = self.create_publisher(Clock, contract.CLOCK_TOPIC, graph_qos.CLOCK_QOS)
+        self.state_pub = self.create_publisher(JointState, contract.JOINT_STATES_TOPIC,
+                                               graph_qos.JOINT_STATES_QOS)
+        self.status_pub = self.create_publisher(DiagnosticArray, contract.SIM_STATUS_TOPIC,
+                                                graph_qos.SIM_STATUS_QOS)
         for joint in ACTUATED_JOINTS:
-            self.create_subscription(JointState, itf.effort_command_topic(joint),
-                                     self._on_command, itf.EFFORT_COMMAND_QOS)
-        self.create_subscription(JointTrajectory, itf.REFERENCE_TOPIC, self._on_reference,
-                                 itf.REFERENCE_QOS)
+            self.create_subscription(JointState, contract.effort_command_topic(joint),
+                                     self._on_command, graph_qos.EFFORT_COMMAND_QOS)
+        self.create_subscription(JointTrajectory, contract.REFERENCE_TOPIC, self._on_reference,
+                                 graph_qos.REFERENCE_QOS)
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._watch = self.create_timer(0.02, self._watchdog, clock=steady)
         self._thread: Optional[threading.Thread] = None
@@ -181,7 +182,7 @@ class SimNode(Node):
             return False
         # every expected controller node (mfanftsmc_<joint>) subscribes to /joint_states ...
         subscribers = {info.node_name for info in
-                       self.get_subscriptions_info_by_topic(itf.JOINT_STATES_TOPIC)}
+                       self.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)}
         if not all(CONTROLLER_NODE_PREFIX + j in subscribers for j in self.expected):
             return False
         if not all(name in subscribers for name in self.wait_for):
@@ -189,7 +190,7 @@ class SimNode(Node):
         if self.state_pub.get_subscription_count() < len(self.expected) + len(self.wait_for):
             return False
         # ... and publishes its command
-        return all(self.count_publishers(itf.effort_command_topic(j)) >= 1
+        return all(self.count_publishers(contract.effort_command_topic(j)) >= 1
                    for j in self.expected)
 
     def _start(self) -> None:

@@ -1,58 +1,20 @@
-"""The graph's public interface in one place: topic names, message types and named QoS profiles.
+"""Named QoS profiles of the graph's topics (names in :mod:`exo_graph.contract`).
 
-Every node, the in-process experiment (which writes the same topics into its bag) and the
-tools import these, so a name or a profile is defined once. Importing this module needs rclpy's
-QoS classes only (no ``rclpy.init``, no DDS).
+Every node, the in-process experiment (which writes the same topics into its bag with these
+profiles) and the tools take the profiles from here. Importing this module needs rclpy's QoS
+classes only (no ``rclpy.init``, no DDS).
 """
 
 from __future__ import annotations
 
-from builtin_interfaces.msg import Time
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
 
 from exo_description.model import ACTUATED_JOINTS
-
-CLOCK_TOPIC = '/clock'
-JOINT_STATES_TOPIC = '/joint_states'
-REFERENCE_TOPIC = '/gait/reference'
-INTENTION_TOPIC = '/gait/intention'
-MODE_TOPIC = '/gait/mode'
-SIM_STATUS_TOPIC = '/sim/status'
-
-CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
-JOINT_STATES_TYPE = 'sensor_msgs/msg/JointState'
-EFFORT_COMMAND_TYPE = 'sensor_msgs/msg/JointState'
-CONTROLLER_STATE_TYPE = 'std_msgs/msg/Float64MultiArray'
-REFERENCE_TYPE = 'trajectory_msgs/msg/JointTrajectory'
-INTENTION_TYPE = 'std_msgs/msg/String'
-MODE_TYPE = 'std_msgs/msg/String'
-SIM_STATUS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
-
-#: Accepted values on /gait/intention.
-INTENTIONS = ('fast', 'slow')
-
-
-def effort_command_topic(joint: str) -> str:
-    """``/<joint>/effort_command``."""
-    return f'/{joint}/effort_command'
-
-
-def controller_state_topic(joint: str) -> str:
-    """``/<joint>/controller_state``."""
-    return f'/{joint}/controller_state'
-
-
-def time_msg(stamp_ns: int) -> Time:
-    """A ``builtin_interfaces/Time`` of an integer nanosecond stamp (sim time)."""
-    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-    return Time(sec=sec, nanosec=nanosec)
-
-
-def stamp_ns_of(stamp) -> int:
-    """Integer nanoseconds of a ``builtin_interfaces/Time``."""
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
+from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, CONTROLLER_STATE_TYPE,
+                                EFFORT_COMMAND_TYPE, JOINT_STATES_TOPIC, JOINT_STATES_TYPE,
+                                MODE_TOPIC, MODE_TYPE, REFERENCE_TOPIC, REFERENCE_TYPE,
+                                controller_state_topic, effort_command_topic)
 
 #: History depth of the per-step topics (1 s at 1 kHz).
 STEP_HISTORY = 1000
@@ -102,5 +64,3 @@ GRAPH_TOPICS = {
     **{controller_state_topic(j): (CONTROLLER_STATE_TYPE, CONTROLLER_STATE_QOS)
        for j in ACTUATED_JOINTS},
 }
-
-__all__ = [n for n in dir() if n.isupper() or n.endswith('_topic')] + ['time_msg', 'stamp_ns_of']

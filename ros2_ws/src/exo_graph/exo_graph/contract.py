@@ -1,0 +1,53 @@
+"""The graph's public contract as plain names: topics, message types, step, nodes, modes.
+
+No rclpy import: scripts, reports and bag tools use these names without ROS set up. The QoS
+profiles of these topics are in :mod:`exo_graph.qos`.
+"""
+
+from __future__ import annotations
+
+CLOCK_TOPIC = '/clock'
+JOINT_STATES_TOPIC = '/joint_states'
+REFERENCE_TOPIC = '/gait/reference'
+INTENTION_TOPIC = '/gait/intention'
+MODE_TOPIC = '/gait/mode'
+SIM_STATUS_TOPIC = '/sim/status'
+
+CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
+JOINT_STATES_TYPE = 'sensor_msgs/msg/JointState'
+EFFORT_COMMAND_TYPE = 'sensor_msgs/msg/JointState'
+CONTROLLER_STATE_TYPE = 'std_msgs/msg/Float64MultiArray'
+REFERENCE_TYPE = 'trajectory_msgs/msg/JointTrajectory'
+INTENTION_TYPE = 'std_msgs/msg/String'
+MODE_TYPE = 'std_msgs/msg/String'
+SIM_STATUS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
+
+#: One simulation step (sample time T = 1 ms), in nanoseconds of sim time.
+STEP_NS = 1_000_000
+
+#: Accepted values on /gait/intention.
+INTENTIONS = ('fast', 'slow')
+#: Values on /gait/mode, in the order a switch goes through them.
+MODES = ('slow', 'transition', 'fast')
+
+#: Node names.
+SIM_NODE = 'sim_node'
+GAIT_NODE = 'gait_node'
+RECORDER_NODE = 'recorder'
+#: A joint's controller node is this prefix + the joint name (``mfanftsmc_left_knee_fe``).
+CONTROLLER_NODE_PREFIX = 'mfanftsmc_'
+
+
+def effort_command_topic(joint: str) -> str:
+    """``/<joint>/effort_command``."""
+    return f'/{joint}/effort_command'
+
+
+def controller_state_topic(joint: str) -> str:
+    """``/<joint>/controller_state``."""
+    return f'/{joint}/controller_state'
+
+
+def controller_node_name(joint: str) -> str:
+    """The node name of ``joint``'s controller."""
+    return CONTROLLER_NODE_PREFIX + joint
