@@ -33,9 +33,10 @@ The reference, in this order of preference:
   checked bit for bit against the recorded ``/<joint>/controller_state``, so a wrong ``S``
   is reported as bad input, not as a controller regression. Needed for ``tde2``.
 * ``controller_state``: otherwise the chunks are rebuilt from the recorded
-  ``controller_state`` ``q_d``/``qdot_d`` with ``qddot_d = 0``. That is exact for the
-  first-order laws (``mfc``, ``nftsmc``, ``mfanftsmc`` never read ``qddot_d``); any other law
-  is refused with a message asking for ``--switch-at``.
+  ``controller_state`` ``q_d``/``qdot_d`` with ``qddot_d = 0``. That is exact for a law
+  that declares it never reads ``qddot_d`` (``uses_qddot_d = False`` on its class in
+  :mod:`exo_control.laws`: the first-order laws ``mfc``, ``nftsmc``, ``mfanftsmc``); any other
+  law is refused with a message asking for ``--switch-at``.
 
 Exit codes: 0 all equal; 1 a difference, a controller that does not answer within
 ``--timeout`` (naming the joints), or a controller layer that never became ready / died;
@@ -71,8 +72,6 @@ NODE_PREFIX = 'mfanftsmc_'
 LOOKAHEAD_NS = 60_000_000
 #: Samples per chunk when the reference is rebuilt or regenerated (the gait node's default).
 CHUNK_STEPS = 20
-#: Laws that never read qddot_d (a reference rebuilt from controller_state is exact for them).
-FIRST_ORDER_LAWS = ('mfc', 'nftsmc', 'mfanftsmc')
 DEFAULT_TIMEOUT_S = 10.0
 DEFAULT_STARTUP_TIMEOUT_S = 60.0
 DEFAULT_PROGRESS_S = 1.0
@@ -188,6 +187,7 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
     from exo_control.bag import BagError, open_bag
+    from exo_control.laws import CONTROLLERS
     from exo_graph import contract
     from exo_graph import qos as graph_qos
 
@@ -235,7 +235,9 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
                               'as recorded (leave --switch-at out)')
         mode = 'recorded' if has_reference else (
             'regenerated' if switch_at is not None else 'controller_state')
-        if mode == 'controller_state' and controller not in FIRST_ORDER_LAWS:
+        # a reference rebuilt from controller_state lacks qddot_d: exact only for a law that
+        # declares it never reads it
+        if mode == 'controller_state' and CONTROLLERS[controller].uses_qddot_d:
             raise ReplayError(f'--controller {controller}: {path} has no /gait/reference and '
                               f'its controller_state does not record qddot_d, which {controller}'
                               ' uses; give --switch-at S to regenerate the reference with '

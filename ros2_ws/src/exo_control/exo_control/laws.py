@@ -104,7 +104,7 @@ from typing import ClassVar, Mapping, NamedTuple
 __all__ = [
     'FIELDS', 'StepRecord', 'ENTRY_POINT_GROUP',
     'MFCGains', 'NFTSMCGains', 'MFANFTSMCGains', 'TDE2Gains',
-    'JointController', 'MFC', 'NFTSMC', 'MFANFTSMC', 'TDE2',
+    'StartupCheck', 'JointController', 'MFC', 'NFTSMC', 'MFANFTSMC', 'TDE2',
     'CONTROLLERS', 'controller_names', 'make_controller', 'tde_stability_ok',
     'SearchRange', 'search_space',
 ]
@@ -153,6 +153,21 @@ class StepRecord(NamedTuple):
     F_hat: float
     tau_unsat: float
     tau: float
+
+
+class StartupCheck(NamedTuple):
+    """The outcome of one start-up check of a law (:meth:`JointController.startup_checks`).
+
+    Attributes
+    ----------
+    ok : bool
+        Whether the condition holds.
+    message : str
+        One line saying what was checked and with which values.
+    """
+
+    ok: bool
+    message: str
 
 
 class SearchRange(NamedTuple):
@@ -431,8 +446,65 @@ class JointController(abc.ABC):
     gains_type: ClassVar[type]
     #: The gains the tuner searches (YAML key -> :class:`SearchRange`), per joint type.
     search_space: ClassVar[Mapping[str, SearchRange]] = MappingProxyType({})
+    #: Whether :meth:`step` reads ``qddot_d`` (replay can rebuild the reference from the
+    #: recorded ``controller_state`` only for a law that does not). True unless a law says
+    #: otherwise: the safe answer for a law that does not declare it.
+    uses_qddot_d: ClassVar[bool] = True
+    #: Whether :meth:`startup_checks` needs the joint's effective inertia J (the node computes
+    #: it from the model only for a law that asks for it).
+    needs_joint_inertia: ClassVar[bool] = False
 
     __slots__ = ('_gains', '_dt')
+
+    @classmethod
+    def gain_keys(cls) -> tuple[str, ...]:
+        """The law's gain keys as the gains YAML names them (``gains_type``'s fields in order,
+        ``lam`` as ``lambda``): what ``-p gain_<key>:=`` overrides (lower-cased) and what
+        :attr:`search_space` may search."""
+        return tuple(_yaml_name(f) for f in fields(cls.gains_type))
+
+    @classmethod
+    def gain_parameters(cls) -> Mapping[str, str]:
+        """ROS parameter name -> gain key: ``gain_<key lower-cased>`` for every
+        :meth:`gain_keys` entry (e.g. ``gain_kp`` -> ``Kp``).
+
+        Raises
+        ------
+        ValueError
+            If two keys of the law differ only in case (they would share a parameter).
+        """
+        out = {}
+        for key in cls.gain_keys():
+            name = 'gain_' + key.lower()
+            if name in out:
+                raise ValueError(f'controller {cls.name!r}: gain keys {out[name]!r} and '
+                                 f'{key!r} share the parameter name {name}')
+            out[name] = key
+        return MappingProxyType(out)
+
+    @classmethod
+    def startup_checks(cls, gains, joint_inertia: float | None = None, *,
+                       joint: str = 'the joint', context: str = '') -> tuple[StartupCheck, ...]:
+        """Conditions to report once before the first step (none by default).
+
+        Parameters
+        ----------
+        gains : dataclass
+            The ``gains_type`` instance the law will run with.
+        joint_inertia : float, optional
+            Effective inertia J (kg m^2) of the joint (given when :attr:`needs_joint_inertia`).
+        joint : str, keyword-only
+            Joint name, for the messages.
+        context : str, keyword-only
+            Where J was taken (pose, wearer), for the messages.
+
+        Returns
+        -------
+        tuple of StartupCheck
+            ``(ok, message)`` pairs: the caller logs ``message`` as info when ok, as a warning
+            otherwise.
+        """
+        return ()
 
     def __init__(self, gains, *, dt: float = 1e-3):
         if not isinstance(gains, self.gains_type):
@@ -489,6 +561,7 @@ class MFC(JointController):
     """TDE-iPI model-free controller (paper eq. 5 with the TDE of eq. 7)."""
 
     name = 'mfc'
+    uses_qddot_d = False
     gains_type = MFCGains
     # Kp: below b/J for stability (PAPER_NOTES section 5), 2.5..24 on this leg's joints.
     search_space = MappingProxyType({'alpha': _ALPHA, 'Kp': SearchRange(0.05, 100.0),
@@ -608,6 +681,7 @@ class NFTSMC(_FirstOrderSliding):
     """MFANFTSMC structure with a constant switching gain E (the paper's Fig. 8 comparison)."""
 
     name = 'nftsmc'
+    uses_qddot_d = False
     gains_type = NFTSMCGains
     search_space = MappingProxyType({'alpha': _ALPHA, 'sigma1': _SIGMA, 'sigma2': _SIGMA,
                                      'lambda': _SWITCH, 'E': _SWITCH})
@@ -619,6 +693,7 @@ class MFANFTSMC(_FirstOrderSliding):
     """Model-free adaptive nonsingular fast terminal sliding mode controller (paper eq. 20)."""
 
     name = 'mfanftsmc'
+    uses_qddot_d = False
     gains_type = MFANFTSMCGains
     # E_hat_max, leakage: the adaptive law's bound and leakage (off in the paper's law, which
     # lets E_hat grow without bound).
@@ -637,6 +712,8 @@ class TDE2(JointController):
     """Second-order time-delay-estimation law with an adaptive NFTSM term (not in the paper)."""
 
     name = 'tde2'
+    uses_qddot_d = True
+    needs_joint_inertia = True
     gains_type = TDE2Gains
     # m_bar: stable below 2 J (J ~ 0.06 kg m^2 at the ankle .. 8 at the hip A/A); the surface
     # and switching gains act on (e, de) in rad/s^2.
@@ -677,6 +754,23 @@ class TDE2(JointController):
     def E_hat(self) -> float:
         """Adaptive gain the next step will use."""
         return self._E_hat
+
+    @classmethod
+    def startup_checks(cls, gains, joint_inertia=None, *, joint='the joint', context=''):
+        """The TDE stability condition ``M_bar < 2*J`` (:func:`tde_stability_ok`)."""
+        if joint_inertia is None:
+            raise ValueError('tde2: the start-up check needs the joint inertia J')
+        m_bar, inertia = float(gains.m_bar), float(joint_inertia)
+        where = f' ({context})' if context else ''
+        if tde_stability_ok(m_bar, inertia):
+            return (StartupCheck(True, f'TDE stability condition M_bar < 2 J holds for {joint}: '
+                                       f'M_bar = {m_bar:.4g} kg m^2, J = {inertia:.4g} kg m^2'
+                                       f'{where}'),)
+        inside = f', {context}' if context else ''
+        return (StartupCheck(False, f'TDE stability condition M_bar < 2 J violated for {joint}: '
+                                    f'M_bar = {m_bar:.4g} kg m^2 >= 2 J = {2 * inertia:.4g} kg m^2 '
+                                    f'(J = {inertia:.4g} kg m^2{inside}): the TDE loop is '
+                                    'expected to diverge'),)
 
     def step(self, q_d, qdot_d, qddot_d, q, qdot):
         if not isfinite(q_d + qdot_d + qddot_d + q + qdot):
