@@ -374,21 +374,6 @@ def inverse_kinematics_batch(leg: LegDH, p, q_hip_ei=0.0, knee: str = 'flexed') 
     return q
 
 
-def frame_origins(leg: LegDH, q) -> np.ndarray:
-    """Origins of D-H frames 1..5 in ``dh_base``.
-
-    Parameters
-    ----------
-    leg : LegDH
-    q : array_like, shape (5,)
-
-    Returns
-    -------
-    numpy.ndarray, shape (5, 3)
-    """
-    return np.array([t[:3, 3] for t in forward_kinematics(leg, q)])
-
-
 def sagittal_constraint(leg: LegDH, q: Sequence[float]) -> float:
     """``theta3 + theta4 + theta5`` (rad): zero when the sole is parallel to the ground."""
     th = joint_to_theta(leg, q)

@@ -1,13 +1,11 @@
 """What ``ros2 launch`` does with its command line (as ros2launch.api does)."""
 
 import os
-import sys
 
 from ros2_lite.launch.actions import LaunchDescription
 from ros2_lite.launch.errors import LaunchArgumentError
 from ros2_lite.launch.errors import LaunchFileError
 from ros2_lite.launch.frontend import load_launch_file
-from ros2_lite.launch.launch_service import LaunchService
 from ros2_lite.launch.substitutions import describe_substitutions
 
 # Launch configurations launch itself reads: accepted on the command line without an arg.
@@ -18,11 +16,6 @@ OTHER_LAUNCH_SUFFIXES = ('.launch.py', '.launch.xml', '.py', '.xml')
 
 class MultipleLaunchFilesError(LaunchFileError):
     """The file name is found more than once in the package's share folder."""
-
-
-def is_yaml_launch_file(path: str) -> bool:
-    """True for an existing ``*.yaml`` / ``*.yml`` file."""
-    return path.endswith(YAML_SUFFIXES) and os.path.isfile(path)
 
 
 def check_launch_file_type(path: str) -> None:
@@ -147,15 +140,3 @@ def load_and_check(launch_file_path: str, launch_file_arguments) -> tuple:
     launch_description = load_launch_file(launch_file_path)
     arguments = parse_launch_arguments(launch_file_arguments)
     return launch_description, arguments
-
-
-def launch_a_launch_file(*, launch_file_path: str, launch_file_arguments,
-                         debug: bool = False) -> int:
-    """Run a YAML launch file with ``name:=value`` arguments; return the exit code."""
-    launch_description, arguments = load_and_check(launch_file_path, launch_file_arguments)
-    check_launch_arguments(launch_description, arguments)
-    service = LaunchService(launch_arguments=arguments, argv=list(launch_file_arguments),
-                            debug=debug)
-    service.include_launch_description(launch_description)
-    sys.stdout.flush()
-    return service.run()

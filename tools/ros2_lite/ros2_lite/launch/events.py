@@ -80,21 +80,12 @@ class SignalProcess(Event):
         self.signal = _signal.Signals(signal_number)
         self.process_matcher = process_matcher
 
-    @property
-    def signal_name(self) -> str:
-        return self.signal.name
-
 
 class ShutdownProcess(Event):
     """Ask the matching process(es) to shut down (SIGINT, then the escalation timers)."""
 
     def __init__(self, *, process_matcher: Callable):
         self.process_matcher = process_matcher
-
-
-def matches_action(target_action) -> Callable:
-    """A process matcher for exactly ``target_action``."""
-    return lambda action: action is target_action
 
 
 class EventHandler:
