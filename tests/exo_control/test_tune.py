@@ -18,20 +18,23 @@ from exo_description.scenario import table3_gains_path, tuned_gains_path
 LAWS = ('mfc', 'nftsmc', 'mfanftsmc', 'tde2')
 
 
-def _metrics(feet, limit, tv):
-    joints = {j: {'time_at_limit_s': limit[i], 'tau_tv_per_s': tv[i]}
+def _metrics(feet, limit, tv, err=None):
+    err = err or [0.001] * 10
+    joints = {j: {'time_at_limit_s': limit[i], 'tau_tv_per_s': tv[i], 'max_abs_e': err[i]}
               for i, j in enumerate(ACTUATED_JOINTS)}
     return {'joints': joints, 'feet': {side: {'max_abs_m': v} for side, v in feet.items()}}
 
 
 def test_objective_terms_are_the_metrics_maxima_and_sums():
     m = _metrics({'left': [0.9, 0.004, 0.011], 'right': [0.5, 0.013, 0.002]},
-                 limit=[0.0] * 9 + [0.25], tv=[100.0] * 5 + [300.0] * 5)
+                 limit=[0.0] * 9 + [0.25], tv=[100.0] * 5 + [300.0] * 5,
+                 err=[0.001] * 4 + [0.03] + [0.002] * 5)
     terms = tune.objective_terms(m)
-    # x (index 0) is not part of the objective: max over y, z of both feet
-    assert terms == {'max_ankle_error_m': 0.013, 'limit_time_s': 0.25, 'tau_tv_per_s': 200.0}
-    # 1000 * 0.013 + 20 * 0.25 + 0.002 * 200 = 13 + 5 + 0.4
-    assert tune.objective_value(**terms) == pytest.approx(18.4, abs=1e-12)
+    # x (index 0) is not part of the ankle error: max over y, z of both feet
+    assert terms == {'max_ankle_error_m': 0.013, 'limit_time_s': 0.25, 'tau_tv_per_s': 200.0,
+                     'max_joint_error_rad': 0.03}
+    # 1000 * 0.013 + 20 * 0.25 + 0.002 * 200 + 100 * 0.03 = 13 + 5 + 0.4 + 3
+    assert tune.objective_value(**terms) == pytest.approx(21.4, abs=1e-12)
 
 
 def test_every_law_declares_a_search_space_with_valid_ranges():
@@ -143,7 +146,8 @@ def test_same_seed_gives_the_same_best_and_resume_continues(tmp_path, capsys):
     rows_a, rows_b = _rows(a / 'trials.csv'), _rows(b / 'trials.csv')
     assert [r['trial'] for r in rows_a] == ['0', '1', '2', '3']
     assert list(rows_a[0])[:7] == list(tune.CSV_COLUMNS)
-    assert list(rows_a[0])[7:] == tune.parameter_names('mfc')
+    assert list(rows_a[0])[7:-1] == tune.parameter_names('mfc')
+    assert list(rows_a[0])[-1:] == list(tune.EXTRA_COLUMNS)
     # before the resume, the same seed drew the same trials (wall time aside)
     timeless = lambda rows: [{k: v for k, v in r.items() if k != 'wall_s'} for r in rows]
     assert timeless(rows_b[:2]) == timeless(rows_a[:2])

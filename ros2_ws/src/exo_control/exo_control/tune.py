@@ -17,13 +17,19 @@ Search space
 Objective (the same for every law; lower is better, in millimetre-equivalents)::
 
     objective = 1000 * max_ankle_error_m + 20 * limit_time_s + 0.002 * tau_tv_per_s
+                + 100 * max_joint_error_rad
 
 * ``max_ankle_error_m``: the maximum over both feet of the D-H y and z entries of
   ``feet.<side>.max_abs_m`` of the experiment's metrics (exactly what ``experiment`` writes);
 * ``limit_time_s``: seconds at the torque limit, summed over the 10 joints (|tau| >= 99.9 %
   of tau_max): 1 ms at the limit costs 0.02 mm;
 * ``tau_tv_per_s``: the torque's total variation per second, averaged over the 10 joints
-  (N m/s), a chattering index: 1000 N m/s costs 2 mm.
+  (N m/s), a chattering index: 1000 N m/s costs 2 mm;
+* ``max_joint_error_rad``: the largest joint tracking error |q_d - q| of the 10 joints: 0.01 rad
+  costs 1 mm. Without it the search is free to let the joints that the y/z ankle error does not
+  see drift: the hip A/A and E/I (they move the ankle laterally, on x) and the ankle F/E (it
+  tilts the sole); a first tune without this term left tde2 with 77 mm of lateral ankle error
+  and mfc with 0.075 rad at the ankle F/E.
 
 A trial fails (status ``fail``, no objective) when it is unstable: a non-finite state or
 torque, or a joint outside its Table 1 limit ("Limitation" column), checked every 0.1 s of
@@ -34,7 +40,7 @@ Outputs in DIR: ``journal.log`` (Optuna's journal: ``--resume`` continues from i
 ``trials.csv``, ``convergence.png`` and ``tune.json`` (the summary).
 
 Trials run on Ray: by default a local instance with W workers (one CPU each, bound to
-127.0.0.1, no dashboard, no usage statistics); with ``--address`` (or ``RAY_ADDRESS``) an
+this machine, no dashboard, no usage statistics); with ``--address`` (or ``RAY_ADDRESS``) an
 existing cluster whose nodes have this workspace installed and sourced. With ``--workers 1``
 trials are asked and told one at a time, so the same seed and trial count give the same
 ``best.yaml``.
@@ -59,11 +65,14 @@ BEST = 'best.yaml'
 TRIALS_CSV = 'trials.csv'
 CONVERGENCE = 'convergence.png'
 SUMMARY = 'tune.json'
-#: Fixed columns of trials.csv (then one column per parameter).
+#: Fixed columns of trials.csv (then one column per parameter, then EXTRA_COLUMNS).
 CSV_COLUMNS = ('trial', 'status', 'objective', 'max_ankle_error_m', 'limit_time_s',
                'tau_tv_per_s', 'wall_s')
-#: Objective weights: mm per m of ankle error, mm per second at the limit, mm per N m/s.
-W_ERROR, W_LIMIT, W_TV = 1000.0, 20.0, 0.002
+#: Last columns of trials.csv: the objective's further terms.
+EXTRA_COLUMNS = ('max_joint_error_rad',)
+#: Objective weights: mm per m of ankle error, mm per second at the limit, mm per N m/s, mm per
+#: rad of joint error.
+W_ERROR, W_LIMIT, W_TV, W_JOINT = 1000.0, 20.0, 0.002, 100.0
 #: Sim seconds between two stability checks of a trial.
 CHECK_EVERY_S = 0.1
 #: Seconds to wait for a Ray cluster address to answer.
@@ -80,9 +89,11 @@ class Unstable(Exception):
 
 # ------------------------------------------------------------------------------ objective
 
-def objective_value(max_ankle_error_m: float, limit_time_s: float, tau_tv_per_s: float) -> float:
-    """The tune objective from its three terms (see the module docstring)."""
-    return W_ERROR * max_ankle_error_m + W_LIMIT * limit_time_s + W_TV * tau_tv_per_s
+def objective_value(max_ankle_error_m: float, limit_time_s: float, tau_tv_per_s: float,
+                    max_joint_error_rad: float) -> float:
+    """The tune objective from its four terms (see the module docstring)."""
+    return (W_ERROR * max_ankle_error_m + W_LIMIT * limit_time_s + W_TV * tau_tv_per_s
+            + W_JOINT * max_joint_error_rad)
 
 
 def objective_terms(metrics: Mapping) -> Dict[str, float]:
@@ -92,8 +103,9 @@ def objective_terms(metrics: Mapping) -> Dict[str, float]:
     joints = metrics['joints'].values()
     limit = sum(j.get('time_at_limit_s', 0.0) for j in joints)
     tv = sum(j['tau_tv_per_s'] for j in joints) / len(metrics['joints'])
+    joint_err = max(j['max_abs_e'] for j in metrics['joints'].values())
     return {'max_ankle_error_m': float(err), 'limit_time_s': float(limit),
-            'tau_tv_per_s': float(tv)}
+            'tau_tv_per_s': float(tv), 'max_joint_error_rad': float(joint_err)}
 
 
 # ------------------------------------------------------------------------------ gains files
@@ -185,7 +197,8 @@ def run_trial(spec: Mapping) -> dict:
     from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, load_joint_limits
     t0 = time.perf_counter()
     result = {'status': 'fail', 'objective': None, 'max_ankle_error_m': None,
-              'limit_time_s': None, 'tau_tv_per_s': None, 'reason': ''}
+              'limit_time_s': None, 'tau_tv_per_s': None, 'max_joint_error_rad': None,
+              'reason': ''}
     try:
         exp = Experiment(controller=spec['law'], scenario=spec['scenario'],
                          duration=spec['duration'], switch_at=spec['switch_at'],
@@ -258,7 +271,8 @@ def start_ray(workers: int, address: Optional[str]):
                             f'({first})') from None
     else:
         # address='local': always a new instance of our own (never a cluster that happens
-        # to run on this machine)
+        # to run on this machine). Ray 2.61 registers the node under the machine's primary
+        # address even so (seen: 192.0.2.2, eth0 here); all its traffic stays on this machine.
         ray.init(address='local', num_cpus=workers, include_dashboard=False,
                  _node_ip_address='127.0.0.1',
                  logging_level=logging.ERROR, log_to_driver=False,
@@ -465,10 +479,12 @@ def _drive(ray, study, dists, spec_base, ns, remaining, name, finished):
             try:
                 result = ray.get(ref)
             except ray.exceptions.RayError as exc:
+                lines = [ln for ln in str(exc).splitlines() if ln.strip()]
+                last = ' '.join(lines[-1].split())[:300] if lines else type(exc).__name__
                 result = {'status': 'fail', 'objective': None, 'wall_s': float('nan'),
-                          'reason': f'worker error: {" ".join(str(exc).split())[:200]}'}
+                          'reason': f'worker error: {last}'}
             for key in ('status', 'max_ankle_error_m', 'limit_time_s', 'tau_tv_per_s',
-                        'wall_s', 'reason'):
+                        'max_joint_error_rad', 'wall_s', 'reason'):
                 trial.set_user_attr(key, result.get(key))
             if result['status'] == 'ok':
                 study.tell(trial, result['objective'])
@@ -521,7 +537,7 @@ def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> 
                     key=lambda t: t.number)
     with open(out / TRIALS_CSV, 'w', newline='', encoding='utf-8') as stream:
         writer = csv.writer(stream)
-        writer.writerow(list(CSV_COLUMNS) + params)
+        writer.writerow(list(CSV_COLUMNS) + params + list(EXTRA_COLUMNS))
         for t in trials:
             ok = t.state == optuna.trial.TrialState.COMPLETE
             row = [t.number, 'ok' if ok else 'fail', repr(t.value) if ok else '']
@@ -529,12 +545,15 @@ def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> 
                 value = t.user_attrs.get(key)
                 row.append('' if value is None else repr(float(value)))
             row += [repr(float(t.params[p])) if p in t.params else '' for p in params]
+            for key in EXTRA_COLUMNS:
+                value = t.user_attrs.get(key)
+                row.append('' if value is None else repr(float(value)))
             writer.writerow(row)
     best = _best(study)
     summary = {'study': name, 'controller': law, 'scenario': resolved['scenario'].name,
                'command': command_line(ns), 'seed': ns.seed, 'trials': len(trials),
                'objective': 'max_ankle_error_mm + 20 mm/s * limit_time_s + '
-                            '0.002 mm s/(N m) * tau_tv_per_s',
+                            '0.002 mm s/(N m) * tau_tv_per_s + 100 mm/rad * max_joint_error_rad',
                'start_gains': str(resolved['start']),
                'best': None}
     if best is not None:
@@ -546,10 +565,12 @@ def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> 
             f'{best.value:.6g} (max ankle error '
             f'{1000 * best.user_attrs["max_ankle_error_m"]:.3f} mm, '
             f'{best.user_attrs["limit_time_s"]:.3f} s at the torque limit, '
-            f'torque TV {best.user_attrs["tau_tv_per_s"]:.4g} N m/s per joint).',
+            f'torque TV {best.user_attrs["tau_tv_per_s"]:.4g} N m/s per joint, largest joint '
+            f'error {best.user_attrs["max_joint_error_rad"]:.4g} rad).',
             'Objective: 1000 * max ankle error (m, both feet, D-H y and z) + 20 * seconds at '
-            'the torque limit (all joints) + 0.002 * torque TV (N m/s, joint mean); 8 s run '
-            f'with the switch at {ns.switch_at:g} s.' if ns.duration == 8.0 else
+            'the torque limit (all joints) + 0.002 * torque TV (N m/s, joint mean) + 100 * '
+            f'largest joint error (rad); 8 s run with the switch at {ns.switch_at:g} s.'
+            if ns.duration == 8.0 else
             f'Objective as above over a {ns.duration:g} s run.',
             f'Start gains (trial 0 and every gain not searched): {resolved["start"].name}.',
             f'Written {datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}.',
@@ -559,7 +580,8 @@ def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> 
         summary['best'] = {'trial': best.number, 'objective': best.value,
                            'params': dict(best.params),
                            **{k: best.user_attrs.get(k) for k in
-                              ('max_ankle_error_m', 'limit_time_s', 'tau_tv_per_s')}}
+                              ('max_ankle_error_m', 'limit_time_s', 'tau_tv_per_s',
+                               'max_joint_error_rad')}}
     (out / SUMMARY).write_text(json.dumps(summary, indent=2) + '\n', encoding='utf-8')
     _plot(out / CONVERGENCE, trials, name)
 
