@@ -11,7 +11,7 @@
 # exo_control/config/tuned/paper/ (study rows "paper, tuned").
 version: 1
 name: paper
-description: "the paper's setting: ~1 m/s base gait (0.6 s period), drives with b > J Kp for Table 3 (hip F/E b = 120 N m s/rad), Table 3 gains"
+description: "the paper's setting: ~1 m/s base gait (0.6 s period), drives with b > J Kp for Table 3 (hip F/E b = 120 N m s/rad)"
 gait: {package: exo_gait, file: config/gait.yaml}
 actuators: {package: exo_sim, file: config/actuators.yaml}
 gains: table3

@@ -9,7 +9,7 @@
 #     `ros2 run exo_control tune`; each file's header names the command that produced it).
 version: 1
 name: rehab
-description: "rehabilitation speed: 0.24 m/s base gait (2.4 s period), current-controlled drives (hip b = 20, knee 8, ankle 1.5 N m s/rad), tuned gains"
+description: "rehabilitation speed: 0.24 m/s base gait (2.4 s period), current-controlled drives (hip b = 20, knee 8, ankle 1.5 N m s/rad)"
 gait: {package: exo_gait, file: config/gait_rehab.yaml}
 actuators: {package: exo_sim, file: config/actuators_rehab.yaml}
 gains: tuned
