@@ -39,8 +39,8 @@ Outputs in DIR: ``journal.log`` (Optuna's journal: ``--resume`` continues from i
 ``best.yaml`` (a complete gains file, loadable by ``--gains`` and ``gains_file:=``),
 ``trials.csv``, ``convergence.png`` and ``tune.json`` (the summary).
 
-Trials run on Ray: by default a local instance with W workers (one CPU each, bound to
-this machine, no dashboard, no usage statistics); with ``--address`` (or ``RAY_ADDRESS``) an
+Trials run on Ray: by default a local instance with W workers (one CPU each, on the loopback
+address, no dashboard, no usage statistics); with ``--address`` (or ``RAY_ADDRESS``) an
 existing cluster whose nodes have this workspace installed and sourced. With ``--workers 1``
 trials are asked and told one at a time, so the same seed and trial count give the same
 ``best.yaml``.
@@ -259,6 +259,11 @@ def check_address(address: str) -> None:
 def start_ray(workers: int, address: Optional[str]):
     """Initialise Ray: a local instance with ``workers`` CPUs, or join ``address``."""
     os.environ.setdefault('RAY_USAGE_STATS_ENABLED', '0')
+    if not address:
+        # A local instance on the loopback address only: Ray 2.61 replaces
+        # _node_ip_address='127.0.0.1' by the machine's primary address and listens on every
+        # interface, unless its "clusters" switch is off (read when ray is first imported).
+        os.environ['RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER'] = '0'
     import logging
     import ray
     if address:
@@ -271,8 +276,7 @@ def start_ray(workers: int, address: Optional[str]):
                             f'({first})') from None
     else:
         # address='local': always a new instance of our own (never a cluster that happens
-        # to run on this machine). Ray 2.61 registers the node under the machine's primary
-        # address even so (seen: 192.0.2.2, eth0 here); all its traffic stays on this machine.
+        # to run on this machine)
         ray.init(address='local', num_cpus=workers, include_dashboard=False,
                  _node_ip_address='127.0.0.1',
                  logging_level=logging.ERROR, log_to_driver=False,
