@@ -9,7 +9,9 @@ import yaml
 
 from exo_control import gains as gm
 from exo_control import laws
-from exo_control.gains import ACTUATED_JOINTS, GainsError, gains_for, load_gains
+from exo_control.gains import GainsError, gains_for, load_gains
+from exo_description import model
+from exo_description.model import ACTUATED_JOINTS
 
 # Table 3 of the paper, columns 1..5 = hip_aa, hip_ei, hip_fe, knee_fe, ankle_fe.
 TABLE3 = {
@@ -20,6 +22,7 @@ TABLE3 = {
     'sigma2': (15, 10, 40, 20, 50),
 }
 TAU_MAX = (120, 120, 120, 120, 80)
+# The paper's Table 3 columns (D-H joints 1..5), written out independently of the model.
 JOINT_TYPES = ('hip_aa', 'hip_ei', 'hip_fe', 'knee_fe', 'ankle_fe')
 
 
@@ -46,9 +49,28 @@ def modified(doc, edit):
     return doc
 
 
-def test_joint_names():
-    assert gm.JOINT_TYPES == JOINT_TYPES
-    assert ACTUATED_JOINTS == tuple(f'{s}_{j}' for s in ('left', 'right') for j in JOINT_TYPES)
+def test_joint_names_are_the_models(table, default_doc):
+    """The gains file's columns are the model's per-leg actuated joints in Table 3's order, its
+    joints the model's actuated joints; gains.py keeps no copy of either."""
+    assert model.ACTUATED_LEG_JOINTS == JOINT_TYPES
+    assert tuple(default_doc['columns']) == JOINT_TYPES
+    assert tuple(table) == model.ACTUATED_JOINTS
+    assert set(default_doc['joints']) == set(model.ACTUATED_JOINTS)
+    assert gm.ACTUATED_JOINTS is model.ACTUATED_JOINTS
+    assert gm.ACTUATED_LEG_JOINTS is model.ACTUATED_LEG_JOINTS
+    assert not hasattr(gm, 'JOINT_TYPES')
+
+
+def test_parameter_keys_are_the_laws_declaration():
+    for name, law in laws.CONTROLLERS.items():
+        assert gm.parameter_keys(name) == law.gain_keys()
+        # every searched gain is a declared key, and every key gets its gain_<key> parameter
+        assert set(law.search_space) <= set(law.gain_keys()), name
+        assert sorted(law.gain_parameters().values()) == sorted(law.gain_keys())
+        assert all(p == 'gain_' + k.lower() for p, k in law.gain_parameters().items())
+    assert laws.MFC.gain_parameters()['gain_kp'] == 'Kp'
+    assert laws.TDE2.gain_parameters()['gain_m_bar'] == 'm_bar'
+    assert laws.NFTSMC.gain_parameters()['gain_lambda'] == 'lambda'
 
 
 def test_default_path_is_installed_share_file():

@@ -22,15 +22,12 @@ from typing import Mapping
 import yaml
 
 from exo_control import laws
+# The joint names are the model's: Table 3's columns 1..5 are the per-leg actuated joints
+# (D-H joints 1..5, ACTUATED_LEG_JOINTS, "joint types" in the file), the file's joints the 10
+# actuated joints in canonical order.
+from exo_description.model import ACTUATED_JOINTS, ACTUATED_LEG_JOINTS
 
-__all__ = ['JOINT_TYPES', 'ACTUATED_JOINTS', 'GainsError', 'default_gains_path',
-           'parameter_keys', 'load_gains', 'gains_for']
-
-#: Table 3's columns 1..5 (joint name without its side prefix), D-H joints 1..5.
-JOINT_TYPES = ('hip_aa', 'hip_ei', 'hip_fe', 'knee_fe', 'ankle_fe')
-
-#: The 10 actuated joints in canonical order.
-ACTUATED_JOINTS = tuple(f'{side}_{jt}' for side in ('left', 'right') for jt in JOINT_TYPES)
+__all__ = ['GainsError', 'default_gains_path', 'parameter_keys', 'load_gains', 'gains_for']
 
 _TOP_KEYS = ('version', 'defaults', 'columns', 'joints')
 _VERSION = 1
@@ -58,7 +55,9 @@ def default_gains_path() -> str:
 
 
 def parameter_keys(controller_name: str) -> tuple[str, ...]:
-    """YAML keys a controller takes (its gains dataclass fields, ``lam`` as ``lambda``).
+    """YAML keys a controller takes: the law's declaration
+    (:meth:`exo_control.laws.JointController.gain_keys`, its gains dataclass fields, ``lam`` as
+    ``lambda``).
 
     Parameters
     ----------
@@ -74,7 +73,7 @@ def parameter_keys(controller_name: str) -> tuple[str, ...]:
     GainsError
         For an unknown controller name (the message lists the known ones).
     """
-    return tuple(_yaml_key(f) for f in fields(_controller_class(controller_name).gains_type))
+    return _controller_class(controller_name).gain_keys()
 
 
 def _yaml_key(f) -> str:
@@ -192,10 +191,10 @@ def load_gains(path: str | os.PathLike | None = None) -> dict[str, dict]:
         if not isinstance(value, dict):
             raise GainsError(f'gains file {path}: {name} must be a mapping, got {value!r}')
     for jt in columns:
-        if jt not in JOINT_TYPES:
+        if jt not in ACTUATED_LEG_JOINTS:
             raise GainsError(f'{path}: columns: unknown joint type {jt!r} (known: '
-                             f'{", ".join(JOINT_TYPES)})')
-    for jt in JOINT_TYPES:
+                             f'{", ".join(ACTUATED_LEG_JOINTS)})')
+    for jt in ACTUATED_LEG_JOINTS:
         if jt not in columns:
             raise GainsError(f'{path}: columns: missing joint type {jt!r}')
     for joint in joints:
