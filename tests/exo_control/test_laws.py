@@ -473,6 +473,56 @@ def test_first_order_laws_ignore_qddot_d():
             assert a.step(*row) == b.step(row[0], row[1], 0.0, row[3], row[4])
 
 
+@pytest.mark.parametrize('name', ['mfc', 'nftsmc', 'mfanftsmc', 'tde2'])
+def test_uses_qddot_d_declares_what_step_does(name):
+    """A law that declares ``uses_qddot_d = False`` gives the same steps for any qddot_d (what
+    replay relies on); tde2 declares True and does read it."""
+    law = CONTROLLERS[name]
+    a = make_controller(name, table3_hip_fe(name))
+    b = make_controller(name, table3_hip_fe(name))
+    same = all(a.step(*row) == b.step(row[0], row[1], 0.0, row[3], row[4])
+               for row in random_inputs(50, seed=15))
+    assert law.uses_qddot_d is (not same)
+    assert law.uses_qddot_d is (name == 'tde2')
+
+
+def test_declaration_defaults_of_a_law_that_declares_nothing():
+    """A law without declarations is treated safely: it may read qddot_d, needs no J, has no
+    start-up checks; its gain keys come from its gains_type."""
+    from dataclasses import dataclass, field
+
+    @dataclass(frozen=True)
+    class G:
+        tau_max: float
+        lam: float = field(default=0.0, metadata={'yaml': 'lambda'})
+
+    class Plain(laws.JointController):
+        name = 'plain'
+        gains_type = G
+
+        def reset(self):
+            pass
+
+        def step(self, q_d, qdot_d, qddot_d, q, qdot):  # pragma: no cover
+            raise NotImplementedError
+
+    assert Plain.uses_qddot_d is True and Plain.needs_joint_inertia is False
+    assert Plain.gain_keys() == ('tau_max', 'lambda')
+    assert dict(Plain.gain_parameters()) == {'gain_tau_max': 'tau_max', 'gain_lambda': 'lambda'}
+    assert Plain.startup_checks(G(1.0)) == ()
+
+    @dataclass(frozen=True)
+    class Clash:
+        E: float
+        e: float
+
+    class Clashing(Plain):
+        gains_type = Clash
+
+    with pytest.raises(ValueError, match="gain keys 'E' and 'e' share the parameter name gain_e"):
+        Clashing.gain_parameters()
+
+
 def test_controller_arguments_are_checked():
     with pytest.raises(TypeError):
         MFC(mfc_gains(), 1e-3)                      # dt is keyword-only

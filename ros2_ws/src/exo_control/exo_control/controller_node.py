@@ -3,21 +3,30 @@
 ``ros2 run exo_control mfanftsmc_node [--ros-args -p controller:=mfc -p joints:="[left_knee_fe]"]``
 
 Each node ``mfanftsmc_<joint>`` reacts to every ``/joint_states`` sample: it looks up the gait
-reference for that sample's stamp (from the ``/gait/reference`` chunks), runs its law
-(:mod:`exo_control.laws`) and publishes ``/<joint>/effort_command`` (stamped with the state's
-stamp) and ``/<joint>/controller_state`` (the 11 step-record fields). The node holds no control
-code of its own.
+reference for that sample's stamp (from the ``/gait/reference`` chunks), asks its input guard
+(:class:`exo_control.guard.InputGuard`) what to do, runs its law (:mod:`exo_control.laws`) and
+publishes ``/<joint>/effort_command`` (stamped with the state's stamp) and
+``/<joint>/controller_state`` (the 11 step-record fields). The node holds no control code and no
+knowledge of any particular law of its own: it is an adapter between ROS and those two classes.
 
-Safety: until it has a state and a reference it publishes nothing (and logs once what it is
-waiting for). A stale state (older than ``max_state_age`` on the node's clock), a NaN/inf
-input, or a reference that has run out make it command zero torque and log why (throttled);
+Parameters come from the law's declaration: ``gain_<key>`` (lower-cased) for every key of the
+law's gains (:meth:`exo_control.laws.JointController.gain_parameters`, i.e. its ``gains_type``
+fields with their YAML names), none hand-listed; a ``gain_<key>`` set for a key the chosen law
+does not have is a one-line error (exit 2).
+
+Safety (the guard's decisions): until it has a state and a reference it publishes nothing (and
+logs once what it is waiting for). A stale state (older than ``max_state_age`` on the node's
+clock), a NaN/inf input, or a reference that has run out make it command zero torque and log why;
 when the inputs are good again it resets its law and recovers.
 
-Start-up check (``tde2`` only): the second-order TDE needs ``M_bar < 2*J``
-(:func:`exo_control.laws.tde_stability_ok`); each node compares its ``m_bar`` with its joint's
-effective inertia J of the plant model (:meth:`exo_sim.plant.ExoPlant.effective_inertia` with
-the node's ``body_mass``/``body_height`` at the neutral pose q = 0) and logs a warning naming
-the joint, M_bar and J when the condition is violated, an info line otherwise.
+Start-up checks: each law declares its own
+(:meth:`~exo_control.laws.JointController.startup_checks`, logged once per node: info when a
+check holds, a warning otherwise). A law that needs the joint's
+effective inertia J (``needs_joint_inertia``, e.g. ``tde2``'s ``M_bar < 2*J``) gets it from the
+model, not from a simulator: :func:`exo_description.inertia.effective_inertia` (the URDF of the
+node's ``body_mass``/``body_height`` at the neutral pose q = 0, plus the reflected rotor inertia
+of the ``scenario``'s drives), equal to what :meth:`exo_sim.plant.ExoPlant.effective_inertia`
+gives for the same plant.
 """
 
 from __future__ import annotations
@@ -34,7 +43,8 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from exo_control.gains import gains_for, load_gains
-from exo_control.laws import StepRecord, controller_names, make_controller, tde_stability_ok
+from exo_control.guard import InputGuard, Step, Zero
+from exo_control.laws import CONTROLLERS, StepRecord, controller_names, make_controller
 from exo_control.messages import controller_state_msg, effort_command_msg
 from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_graph import contract
@@ -46,10 +56,9 @@ from exo_gait.chunks import ReferenceBuffer
 from exo_gait.messages import msg_to_chunk
 
 NODE_PREFIX = 'mfanftsmc_'
-#: Gain keys that can be overridden per node with ``-p <key>:=value`` (double parameters).
-OVERRIDABLE = ('alpha', 'Kp', 'Ki', 'p', 'l', 'phi', 'sigma1', 'sigma2', 'lambda', 'E',
-               'gamma', 'E_hat0', 'E_hat_max', 'leakage', 'dead_zone', 'tau_max', 'm_bar')
 _LOG_THROTTLE_S = 1.0
+#: Where the start-up checks take J (the text of their log lines).
+_INERTIA_CONTEXT = 'effective inertia at the neutral pose, wearer {mass:g} kg / {height:g} m'
 
 
 class JointControllerNode(Node):
@@ -68,7 +77,7 @@ class JointControllerNode(Node):
     """
 
     def __init__(self, *, joint: str, controller: str, table: dict,
-                 parameter_overrides: Optional[list] = None):
+                 parameter_overrides: Optional[list] = None, scenario: str = DEFAULT_SCENARIO):
         super().__init__(NODE_PREFIX + joint, parameter_overrides=parameter_overrides or [])
         self.joint = joint
         self.declare_parameter('max_state_age', 0.05, ParameterDescriptor(
@@ -76,9 +85,9 @@ class JointControllerNode(Node):
         self.declare_parameter('reference_grace', 0.05, ParameterDescriptor(
             description='a state this far (s) beyond the received reference waits for the next '
                         'chunk; further beyond, the reference has run out: zero torque'))
+        law_class = CONTROLLERS[controller]
         overrides = {}
-        for key in OVERRIDABLE:
-            name = 'gain_' + key.lower()
+        for name, key in law_class.gain_parameters().items():
             self.declare_parameter(name, Parameter.Type.DOUBLE, ParameterDescriptor(
                 description=f'override of the gains YAML "{key}" for this joint',
                 dynamic_typing=False))
@@ -90,8 +99,9 @@ class JointControllerNode(Node):
                                          "wearer's mass (kg) of the model of the TDE check")
         self.body_height = _positive_param(self, 'body_height', 1.75,
                                            "wearer's height (m) of the model of the TDE check")
-        self.max_state_age_ns = int(self.get_parameter('max_state_age').value * 1e9)
-        self.reference_grace_ns = int(self.get_parameter('reference_grace').value * 1e9)
+        self.scenario = scenario
+        self.guard = InputGuard(int(self.get_parameter('max_state_age').value * 1e9),
+                                int(self.get_parameter('reference_grace').value * 1e9))
         self._pending: Optional[JointState] = None
         self.law = make_controller(controller, gains_for(controller, joint, table,
                                                          overrides or None))
@@ -99,9 +109,6 @@ class JointControllerNode(Node):
         self.reference = ReferenceBuffer()
         self._column: Optional[int] = None
         self._state_index = {}
-        self._waiting_logged = False
-        self._fault: Optional[str] = None
-        self._have_state = False
         self._last_log = {}
         self.commands_sent = 0
         self.cmd_pub = self.create_publisher(JointState, contract.effort_command_topic(joint),
@@ -145,42 +152,31 @@ class JointControllerNode(Node):
                 return
             index = names.index(self.joint)
             self._state_index = {names: index}
-        self._have_state = True
-        if self.reference.empty:
-            if not self._waiting_logged:
+        position, velocity = msg.position, msg.velocity
+        q = position[index] if index < len(position) else None
+        qdot = velocity[index] if index < len(velocity) else None
+        reference = self.reference
+        covered = reference.covered_until_ns
+        ref = None if covered is None or q is None or qdot is None else \
+            reference.lookup(stamp, self._column)
+        decision = self.guard.check(stamp, q, qdot, ref, covered,
+                                    self.get_clock().now().nanoseconds)
+        if type(decision) is Step:
+            if decision.recovered_from is not None:
+                self.get_logger().info(f'inputs good again after: {decision.recovered_from}; '
+                                       'resetting the law')
+                self.law.reset()
+            rec = self.law.step(decision.q_d, decision.qdot_d, decision.qddot_d, decision.q,
+                                decision.qdot)
+            self._publish(stamp, rec)
+            if self.commands_sent % 1000 == 0:
+                reference.drop_before(stamp)
+        elif type(decision) is Zero:
+            self._zero(stamp, decision)
+        else:  # Wait: answered as soon as the next chunk arrives
+            if decision.first:
                 self.get_logger().info('waiting for /gait/reference (have /joint_states)')
-                self._waiting_logged = True
-            self._pending = msg  # answered as soon as the first chunk arrives
-            return
-        try:
-            q = msg.position[index]
-            qdot = msg.velocity[index]
-        except IndexError:
-            self._zero(stamp, '/joint_states lacks position or velocity for this joint')
-            return
-        ref = self.reference.lookup(stamp, self._column)
-        if ref is None:
-            covered = self.reference.covered_until_ns
-            if covered is not None and covered <= stamp < covered + self.reference_grace_ns:
-                self._pending = msg  # the next chunk is on its way: answer when it arrives
-                return
-            self._zero(stamp, f'the reference has run out (no point at t={stamp / 1e9:.3f} s)')
-            return
-        if not all(math.isfinite(v) for v in (q, qdot, *ref)):
-            self._zero(stamp, 'NaN/inf in the inputs')
-            return
-        now = self.get_clock().now().nanoseconds
-        if now - stamp > self.max_state_age_ns:
-            self._zero(stamp, f'stale state ({(now - stamp) / 1e6:.1f} ms old)')
-            return
-        if self._fault is not None:
-            self.get_logger().info(f'inputs good again after: {self._fault}; resetting the law')
-            self._fault = None
-            self.law.reset()
-        rec = self.law.step(ref[0], ref[1], ref[2], q, qdot)
-        self._publish(stamp, rec)
-        if self.commands_sent % 1000 == 0:
-            self.reference.drop_before(stamp)
+            self._pending = msg
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, stamp: int, rec: StepRecord) -> None:
@@ -188,10 +184,9 @@ class JointControllerNode(Node):
         self.state_pub.publish(controller_state_msg(rec))
         self.commands_sent += 1
 
-    def _zero(self, stamp: int, why: str) -> None:
-        if self._fault != why:
-            self.get_logger().warning(f'commanding zero torque: {why}')
-        self._fault = why
+    def _zero(self, stamp: int, decision: Zero) -> None:
+        if decision.new:
+            self.get_logger().warning(f'commanding zero torque: {decision.reason}')
         self.cmd_pub.publish(effort_command_msg(stamp, self.joint, 0.0))
         self.commands_sent += 1
 
@@ -214,58 +209,49 @@ def _positive_param(node: Node, name: str, default: float, description: str) -> 
     return float(value)
 
 
-def tde_stability_check(m_bars: Mapping[str, float], *, body_mass: float = 75.0,
-                        body_height: float = 1.75, positions: Optional[Mapping[str, float]] = None
-                        ) -> Dict[str, Tuple[float, float, bool]]:
-    """The TDE stability condition ``M_bar < 2*J`` per joint on the plant model.
+def joint_inertia(joints, *, body_mass: float = 75.0, body_height: float = 1.75,
+                  scenario: str = DEFAULT_SCENARIO,
+                  positions: Optional[Mapping[str, float]] = None) -> Dict[str, float]:
+    """Effective inertia J (kg m^2) of ``joints`` from the model, as the start-up checks use it.
 
-    Parameters
-    ----------
-    m_bars : mapping
-        Actuated joint -> the controller's inertia estimate M_bar (kg m^2).
-    body_mass, body_height : float
-        Wearer of the model (kg, m).
-    positions : mapping, optional
-        Joint angles (rad) of the pose at which J is taken; default the neutral pose q = 0.
-
-    Returns
-    -------
-    dict
-        Joint -> ``(m_bar, J, ok)``: J the effective inertia (kg m^2,
-        :meth:`exo_sim.plant.ExoPlant.effective_inertia`: links plus reflected rotor inertia)
-        and ok = :func:`exo_control.laws.tde_stability_ok`.
+    :func:`exo_description.inertia.effective_inertia` with the wearer's URDF and the drives of
+    ``scenario`` (its actuator YAML); ``positions`` default to the neutral pose q = 0. No
+    PyBullet and no exo_sim: the value equals :meth:`exo_sim.plant.ExoPlant.effective_inertia`
+    of the same plant (tested).
     """
-    from exo_sim.plant import ExoPlant
-    out = {}
-    with ExoPlant(body_mass=body_mass, body_height=body_height,
-                  initial_positions=positions) as plant:
-        for joint, m_bar in m_bars.items():
-            inertia = plant.effective_inertia(joint)
-            out[joint] = (float(m_bar), inertia, tde_stability_ok(m_bar, inertia))
-    return out
+    from exo_description.inertia import effective_inertia
+    try:
+        actuators = load_scenario(scenario).actuators_path
+    except ValueError as exc:
+        raise ValueError(f'parameter scenario: {exc}') from None
+    inertia = effective_inertia(actuators, body_mass=body_mass, body_height=body_height,
+                                positions=positions)
+    return {j: inertia[j] for j in joints}
 
 
-def log_tde_stability(nodes) -> None:
-    """Run :func:`tde_stability_check` for ``tde2`` nodes and log the result on each node."""
-    groups: Dict[Tuple[float, float], list] = {}
+def run_startup_checks(nodes) -> None:
+    """Log each node's law's start-up checks once (info when a check holds, else a warning).
+
+    The law declares them (:meth:`exo_control.laws.JointController.startup_checks`); J is
+    computed (once per wearer and scenario) only for laws that declare ``needs_joint_inertia``.
+    """
+    inertia: Dict[Tuple[float, float, str], Dict[str, float]] = {}
     for node in nodes:
-        if node.controller_name == 'tde2':
-            groups.setdefault((node.body_mass, node.body_height), []).append(node)
-    for (mass, height), members in groups.items():
-        result = tde_stability_check({n.joint: n.law.gains.m_bar for n in members},
-                                     body_mass=mass, body_height=height)
-        for node in members:
-            m_bar, inertia, ok = result[node.joint]
-            where = f'effective inertia at the neutral pose, wearer {mass:g} kg / {height:g} m'
-            if ok:
-                node.get_logger().info(
-                    f'TDE stability condition M_bar < 2 J holds for {node.joint}: M_bar = '
-                    f'{m_bar:.4g} kg m^2, J = {inertia:.4g} kg m^2 ({where})')
+        law = type(node.law)
+        j = None
+        if law.needs_joint_inertia:
+            key = (node.body_mass, node.body_height, node.scenario)
+            if key not in inertia:
+                inertia[key] = joint_inertia(ACTUATED_JOINTS, body_mass=node.body_mass,
+                                             body_height=node.body_height,
+                                             scenario=node.scenario)
+            j = inertia[key][node.joint]
+        context = _INERTIA_CONTEXT.format(mass=node.body_mass, height=node.body_height)
+        for check in law.startup_checks(node.law.gains, j, joint=node.joint, context=context):
+            if check.ok:
+                node.get_logger().info(check.message)
             else:
-                node.get_logger().warning(
-                    f'TDE stability condition M_bar < 2 J violated for {node.joint}: M_bar = '
-                    f'{m_bar:.4g} kg m^2 >= 2 J = {2 * inertia:.4g} kg m^2 (J = {inertia:.4g} '
-                    f'kg m^2, {where}): the TDE loop is expected to diverge')
+                node.get_logger().warning(check.message)
 
 
 def _bootstrap_parameters(args, overrides):
@@ -296,22 +282,40 @@ def _bootstrap_parameters(args, overrides):
     if controller not in controller_names():
         raise ValueError(f'parameter controller: unknown {controller!r}; choose from '
                          f'{", ".join(controller_names())}')
+    _check_gain_parameters(controller, overrides)
     if gains_file is None:
         try:
             gains_file = str(load_scenario(scenario).gains_path(controller))
         except ValueError as exc:
             raise ValueError(f'parameter scenario: {exc}') from None
-    return joints, controller, gains_file
+    return joints, controller, scenario, gains_file
+
+
+def _check_gain_parameters(controller: str, overrides) -> None:
+    """A ``gain_<key>`` set on the command line for a key the law does not declare is an error
+    (an undeclared ROS parameter would otherwise be ignored without a word)."""
+    probe = Node('mfanftsmc_node', parameter_overrides=overrides,
+                 automatically_declare_parameters_from_overrides=True)
+    try:
+        given = sorted(n for n in probe.list_parameters([], 1).names if n.startswith('gain_'))
+    finally:
+        probe.destroy_node()
+    declared = CONTROLLERS[controller].gain_parameters()
+    stray = [n for n in given if n not in declared]
+    if stray:
+        raise ValueError(f'parameter {stray[0]}: law {controller} has no such gain (its gain '
+                         f'parameters: {", ".join(declared)})')
 
 
 def build_nodes(args, exit_: ProcessExit):
     """The per-joint nodes of this process."""
     overrides = sim_time_overrides(args)
-    joints, controller, gains_file = _bootstrap_parameters(args, overrides)
+    joints, controller, scenario, gains_file = _bootstrap_parameters(args, overrides)
     table = load_gains(gains_file)
     nodes = [JointControllerNode(joint=j, controller=controller, table=table,
-                                 parameter_overrides=overrides) for j in joints]
-    log_tde_stability(nodes)
+                                 parameter_overrides=overrides, scenario=scenario)
+             for j in joints]
+    run_startup_checks(nodes)
     return nodes
 
 

@@ -82,6 +82,18 @@ E_hat never decreases):
 * ``dead_zone``: the adaptation is frozen (``rate = 0``) while ``|s_k| <= dead_zone``;
   it acts on the adaptation only, not on the torque (default 0: no dead-zone).
 
+What a law declares (class attributes and classmethods of :class:`JointController`; the node,
+the tuner and replay ask the law and never branch on its name):
+
+* ``gains_type``: its frozen gains dataclass; :meth:`~JointController.gain_keys` are its fields
+  with their YAML names, and :meth:`~JointController.gain_parameters` the node's
+  ``gain_<key>`` (lower-cased) override parameters, one per key;
+* ``search_space``: what the gain tuner searches (a subset of the gain keys);
+* ``uses_qddot_d``: whether :meth:`~JointController.step` reads ``qddot_d`` (False for the
+  first-order laws; replay can rebuild their reference from a recorded ``controller_state``);
+* ``needs_joint_inertia`` and :meth:`~JointController.startup_checks`: the conditions the node
+  logs once at start-up (tde2: ``M_bar < 2*J``, J the joint's effective inertia from the model).
+
 Registry: controller classes are registered under the entry-point group
 ``exo_control.controllers`` (name -> ``module:Class``); the built-in ones are ``mfc``,
 ``nftsmc``, ``mfanftsmc`` and ``tde2``. A third-party distribution registers its own
