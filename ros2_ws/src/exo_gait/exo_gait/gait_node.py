@@ -52,7 +52,10 @@ class GaitNode(Node):
                         'lookahead_chunks steps; must stay below 100 ms)'))
         self.declare_parameter('scenario', DEFAULT_SCENARIO, d(
             description="scenario (rehab | paper): the gait, unless gait_file is set"))
-        self.scenario = load_scenario(self.get_parameter('scenario').value)
+        try:
+            self.scenario = load_scenario(self.get_parameter('scenario').value)
+        except ValueError as exc:
+            raise ValueError(f'parameter scenario: {exc}') from None
         self.declare_parameter('gait_file', '', d(
             description="gait YAML (default: the scenario's)"))
         self.declare_parameter('blend', '', d(description='transient blend: printed|smooth'))
