@@ -133,9 +133,8 @@ def recorded_topics() -> List[str]:
     """The topics a bag needs for the report: every joint's controller_state and
     effort_command, ``/clock`` and ``/gait/mode`` (``/joint_states`` the simulator waits for
     itself)."""
-    from exo_graph import contract
-    from exo_graph import qos as graph_qos
     from exo_description.model import ACTUATED_JOINTS
+    from exo_graph import contract
     topics = [contract.CLOCK_TOPIC, contract.MODE_TOPIC]
     for j in ACTUATED_JOINTS:
         topics += [contract.controller_state_topic(j), contract.effort_command_topic(j)]
@@ -179,102 +178,143 @@ def run_graph(cmd: Sequence[str], *, duration: float, intention_at: Optional[flo
     KeyboardInterrupt
         After forwarding SIGINT to the launch and waiting for it (30 s).
     """
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray, String
-
-    from exo_graph import contract
-    from exo_graph import qos as graph_qos
-    from exo_description.model import ACTUATED_JOINTS
-
     say = say or _stderr('main_job')
-    keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-    # the /joint_states subscription only has to exist (the simulator's wait_for): keeping one
-    # sample keeps this node from lagging behind /clock while the graph runs
-    latest_only = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                             reliability=ReliabilityPolicy.RELIABLE)
-    node = rclpy.create_node(observer)
-    rows = {j: [] for j in ACTUATED_JOINTS}
-    now = [0.0]
-    if collect:
-        for j in ACTUATED_JOINTS:
-            node.create_subscription(Float64MultiArray, contract.controller_state_topic(j),
-                                     lambda m, j=j: rows[j].append(tuple(m.data)), keep_all)
-    node.create_subscription(Clock, contract.CLOCK_TOPIC,
-                             lambda m: now.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9),
-                             graph_qos.CLOCK_QOS)
-    intention = node.create_publisher(String, contract.INTENTION_TOPIC, graph_qos.INTENTION_QOS)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    # Step 0 is held (the simulator's wait_for needs this node's /joint_states subscription)
-    # until the intention can be delivered (/gait/intention is volatile: the gait node, and
-    # the recorder, must be matched before it is published) and the recorder has subscribed
-    # to the topics the report needs.
-    needed = recorded_topics() if recorder else []
-    readers = (1 + (1 if recorder else 0)) if intention_at is not None else 0
-
-    def ready_to_start() -> bool:
-        return intention.get_subscription_count() >= readers and all(
-            any(i.node_name == recorder for i in node.get_subscriptions_info_by_topic(topic))
-            for topic in needed)
-
-    def release_start() -> None:
-        # only for the simulator's wait_for (discovery): raw, nothing is deserialised
-        node.create_subscription(JointState, contract.JOINT_STATES_TOPIC, lambda m: None,
-                                 latest_only, raw=True)
-
-    held = bool(needed or readers)
-    if not held:
-        release_start()
+    watcher = _Observer(observer, collect=collect, intention_at=intention_at,
+                        recorder=recorder)
     log_path = Path(log_path)
-    with open(log_path, 'w') as log:
-        launch = subprocess.Popen(list(cmd), stdout=log, stderr=subprocess.STDOUT)
-    sent_at = None
-    ready_since = None
-    wall0 = None
-    next_report = PROGRESS_EVERY_S
-    code = None
     try:
+        with open(log_path, 'w') as log:
+            launch = subprocess.Popen(list(cmd), stdout=log, stderr=subprocess.STDOUT)
+        try:
+            code = watcher.follow(launch, duration, say)
+        except KeyboardInterrupt:
+            launch.send_signal(signal.SIGINT)
+            launch.wait(30)
+            raise
+        wall = watcher.wall_s()
+        if collect:
+            watcher.drain(int(round(duration * 1000)))
+    finally:
+        watcher.close()
+    return GraphRun(code=code, wall_s=wall, rows=watcher.rows,
+                    intention_sent_at=watcher.sent_at, log_path=log_path)
+
+
+class _Observer:
+    """:func:`run_graph`'s node: holds step 0, sends the intention, shows progress, collects.
+
+    Step 0 is held (the simulator's ``wait_for`` needs this node's ``/joint_states``
+    subscription) until the intention can be delivered (``/gait/intention`` is volatile: the
+    gait node, and the recorder, must be matched before it is published) and the recorder has
+    subscribed to the topics the report needs.
+    """
+
+    def __init__(self, name: str, *, collect: bool, intention_at: Optional[float],
+                 recorder: Optional[str]):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+        from std_msgs.msg import Float64MultiArray, String
+
+        from exo_description.model import ACTUATED_JOINTS
+        from exo_graph import contract
+        from exo_graph import qos as graph_qos
+
+        keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                              reliability=ReliabilityPolicy.RELIABLE)
+        self.node = rclpy.create_node(name)
+        self.rows = {j: [] for j in ACTUATED_JOINTS}
+        self.now = 0.0
+        if collect:
+            for j in ACTUATED_JOINTS:
+                self.node.create_subscription(
+                    Float64MultiArray, contract.controller_state_topic(j),
+                    lambda m, j=j: self.rows[j].append(tuple(m.data)), keep_all)
+        self.node.create_subscription(Clock, contract.CLOCK_TOPIC, self._on_clock,
+                                      graph_qos.CLOCK_QOS)
+        self._string = String
+        self.intention = self.node.create_publisher(String, contract.INTENTION_TOPIC,
+                                                    graph_qos.INTENTION_QOS)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.intention_at = intention_at
+        self.recorder = recorder
+        self.needed = recorded_topics() if recorder else []
+        self.readers = (1 + (1 if recorder else 0)) if intention_at is not None else 0
+        self.held = bool(self.needed or self.readers)
+        self.sent_at: Optional[float] = None
+        self.wall0: Optional[float] = None
+        self.wall_end: Optional[float] = None
+        if not self.held:
+            self._release_start()
+
+    def _on_clock(self, msg) -> None:
+        self.now = msg.clock.sec + msg.clock.nanosec * 1e-9
+
+    def _ready_to_start(self) -> bool:
+        node = self.node
+        return self.intention.get_subscription_count() >= self.readers and all(
+            any(i.node_name == self.recorder for i in node.get_subscriptions_info_by_topic(t))
+            for t in self.needed)
+
+    def _release_start(self) -> None:
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState
+        from exo_graph import contract
+        # only for the simulator's wait_for (discovery): raw, nothing is deserialised; one
+        # sample kept, so this node never lags behind /clock while the graph runs
+        latest_only = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                                 reliability=ReliabilityPolicy.RELIABLE)
+        self.node.create_subscription(JointState, contract.JOINT_STATES_TOPIC, lambda m: None,
+                                      latest_only, raw=True)
+
+    def follow(self, launch, duration: float, say: Callable[[str], None]) -> int:
+        """Spin until the launch exits: release step 0, send the intention, show progress."""
+        ready_since = None
+        next_report = PROGRESS_EVERY_S
+        code = None
         while code is None:
-            executor.spin_once(timeout_sec=0.05)
+            self.executor.spin_once(timeout_sec=0.05)
             code = launch.poll()
-            if held:
-                if ready_since is None and ready_to_start():
+            if self.held:
+                if ready_since is None and self._ready_to_start():
                     ready_since = time.monotonic()
                 if ready_since is not None and time.monotonic() - ready_since >= SETTLE_S:
-                    held = False
-                    who = 'the gait node' + (f' and the {recorder}' if recorder else '')
+                    self.held = False
+                    who = 'the gait node' + (f' and the {self.recorder}'
+                                             if self.recorder else '')
                     say(f'{who} subscribed: the simulation may start')
-                    release_start()
-            t = now[0]
-            if t > 0 and wall0 is None:
-                wall0 = time.monotonic()
-            if sent_at is None and intention_at is not None and t >= intention_at:
-                intention.publish(String(data='fast'))
-                sent_at = t
+                    self._release_start()
+            t = self.now
+            if t > 0 and self.wall0 is None:
+                self.wall0 = time.monotonic()
+            if self.sent_at is None and self.intention_at is not None and t >= self.intention_at:
+                self.intention.publish(self._string(data='fast'))
+                self.sent_at = t
                 say(f'published intention "fast" at sim t = {t:.3f} s')
-            if wall0 is not None and t >= next_report:
-                rtf = t / max(time.monotonic() - wall0, 1e-9)
+            if self.wall0 is not None and t >= next_report:
+                rtf = t / max(time.monotonic() - self.wall0, 1e-9)
                 say(f'sim {t:5.2f} / {duration:.2f} s, real-time factor {rtf:.2f}')
                 next_report += PROGRESS_EVERY_S
-        wall = time.monotonic() - wall0 if wall0 else float('nan')
-        if collect:  # drain what is still queued
-            deadline = time.monotonic() + 5.0
-            steps = int(round(duration * 1000))
-            while time.monotonic() < deadline and min(len(r) for r in rows.values()) < steps:
-                executor.spin_once(timeout_sec=0.05)
-    except KeyboardInterrupt:
-        launch.send_signal(signal.SIGINT)
-        launch.wait(30)
-        raise
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-    return GraphRun(code=code, wall_s=wall, rows=rows, intention_sent_at=sent_at,
-                    log_path=log_path)
+        self.wall_end = time.monotonic()
+        return code
+
+    def wall_s(self) -> float:
+        """Wall seconds from the first ``/clock`` to the launch's end (nan without a clock)."""
+        if self.wall0 is None or self.wall_end is None:
+            return float('nan')
+        return self.wall_end - self.wall0
+
+    def drain(self, steps: int, timeout_s: float = 5.0) -> None:
+        """Take what is still queued until every joint has ``steps`` rows (or the timeout)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and min(len(r) for r in self.rows.values()) < steps:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
 
 
 def switch_time_from_log(log_path: os.PathLike) -> Optional[float]:
