@@ -22,7 +22,7 @@ from trajectory_msgs.msg import JointTrajectory
 from graph import Observer, launch, ros2_run
 
 from exo_control import experiment
-from exo_control.bag import open_bag
+from exo_bag import open_bag
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_description.model import ACTUATED_JOINTS

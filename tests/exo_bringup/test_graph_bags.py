@@ -22,7 +22,7 @@ from sensor_msgs.msg import JointState
 from graph import launch
 
 from exo_control import experiment
-from exo_control.bag import message_definition, open_bag
+from exo_bag import message_definition, open_bag
 from exo_graph import contract
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
 

@@ -21,7 +21,7 @@ from procs import Process
 
 from exo_bringup import replay
 from exo_control import experiment
-from exo_control.bag import BagWriter, open_bag
+from exo_bag import BagWriter, open_bag
 from exo_graph import contract
 from exo_description.model import ACTUATED_JOINTS
 

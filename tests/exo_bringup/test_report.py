@@ -25,7 +25,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String  # noqa:
 
 from exo_bringup import report  # noqa: E402
 from exo_bringup.figures import Switch  # noqa: E402
-from exo_control.bag import BagWriter  # noqa: E402
+from exo_bag import BagWriter  # noqa: E402
 from exo_control.gains import load_gains  # noqa: E402
 from exo_control.laws import FIELDS  # noqa: E402
 from exo_description import kinematics  # noqa: E402

@@ -10,7 +10,7 @@ import numpy.testing as npt
 import pytest
 
 from exo_control import experiment
-from exo_control.bag import open_bag
+from exo_bag import open_bag
 from exo_control.laws import FIELDS
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
 

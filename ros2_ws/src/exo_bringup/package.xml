@@ -3,7 +3,7 @@
 <package format="3">
   <name>exo_bringup</name>
   <version>0.1.0</version>
-  <description>Launch files, bag recorder, replay regression, reports and the comparison study for the exoskeleton graph</description>
+  <description>Launch files, replay regression, reports and the comparison study for the exoskeleton graph</description>
   <maintainer email="exo-team@example.com">exo team</maintainer>
   <license>Apache-2.0</license>
 
@@ -12,6 +12,7 @@
   <exec_depend>exo_sim</exec_depend>
   <exec_depend>exo_gait</exec_depend>
   <exec_depend>exo_control</exec_depend>
+  <exec_depend>exo_bag</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -19,11 +19,10 @@ setup(
     zip_safe=True,
     maintainer='exo team',
     maintainer_email='exo-team@example.com',
-    description='Launch files, bag recorder, replay regression, reports and the comparison study for the exoskeleton graph',
+    description='Launch files, replay regression, reports and the comparison study for the exoskeleton graph',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'recorder = exo_bringup.recorder:main',
             'replay = exo_bringup.replay:main',
             'report = exo_bringup.report:main',
             'study = exo_bringup.study:main',

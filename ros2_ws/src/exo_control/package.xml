@@ -3,7 +3,7 @@
 <package format="3">
   <name>exo_control</name>
   <version>0.1.0</version>
-  <description>TDE-iPI (MFC), NFTSMC and adaptive MFANFTSMC joint controllers, the in-process paper experiment, and the MCAP bag module</description>
+  <description>TDE-iPI (MFC), NFTSMC and adaptive MFANFTSMC joint controllers and the in-process paper experiment (its bag through exo_bag)</description>
   <maintainer email="exo-team@example.com">exo team</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,6 +11,7 @@
   <exec_depend>exo_graph</exec_depend>
   <exec_depend>exo_sim</exec_depend>
   <exec_depend>exo_gait</exec_depend>
+  <exec_depend>exo_bag</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

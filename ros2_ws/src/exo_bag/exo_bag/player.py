@@ -1,4 +1,7 @@
-"""Play a rosbag2 MCAP bag back onto the graph (the logic of ``ros2 bag play``).
+"""Play a rosbag2 MCAP bag back onto the graph: ``ros2 run exo_bag player BAG [options]``.
+
+``ros2 bag play`` runs the same code (:mod:`exo_bag.verb` builds its options with
+:func:`add_play_arguments` and calls :func:`run`).
 
 Every recorded topic (or ``--topics``) gets a publisher with the QoS its recorded publishers
 offered (rosbag2's rule: their common profile when they agree, else the default), and the
@@ -19,6 +22,10 @@ from rclpy.duration import Duration
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
 
+from exo_bag.errors import BagError
+from exo_bag.interfaces import message_class
+from exo_bag.qos_yaml import qos_from_yaml
+from exo_bag.reader import open_bag
 from exo_graph.contract import CLOCK_TOPIC
 
 #: Publisher queue depth used for playback (recorded offers carry no usable depth).
@@ -82,7 +89,6 @@ class Playback:
     """The publishing side of a playback (one node, one publisher per played topic)."""
 
     def __init__(self, node, reader, *, topics=None, remaps=None, clock_hz=None):
-        from exo_control.bag import message_class, qos_from_yaml
         self.node = node
         self.reader = reader
         available = reader.topics
@@ -173,7 +179,8 @@ class Playback:
 
 
 def add_play_arguments(parser: argparse.ArgumentParser) -> None:
-    """The ``ros2 bag play`` options (shared with the ``ros2 bag`` verb)."""
+    """Add the player's options to ``parser``: the one definition of them, used by
+    :func:`main` and by ``ros2 bag play`` (:mod:`exo_bag.verb`)."""
     parser.add_argument('bag', metavar='BAG', help='bag folder or .mcap file')
     parser.add_argument('-r', '--rate', type=float, default=1.0, help='playback rate factor')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', help='play only these topics')
@@ -181,7 +188,9 @@ def add_play_arguments(parser: argparse.ArgumentParser) -> None:
                         help='start this many seconds into the bag')
     parser.add_argument('-l', '--loop', action='store_true', help='play the bag over and over')
     parser.add_argument('--clock', type=float, nargs='?', const=DEFAULT_CLOCK_HZ, default=None,
-                        metavar='HZ', help='publish /clock from the bag timeline (default 40 Hz)')
+                        metavar='HZ',
+                        help='publish /clock from the bag timeline (default 40 Hz); '
+                             'a recorded /clock is not played')
     parser.add_argument('--remap', action='append', default=[], metavar='OLD:=NEW',
                         help='publish topic OLD as NEW (repeatable)')
     parser.add_argument('--wait-for-subscribers', action='store_true',
@@ -192,8 +201,7 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None, prog: str 
     """Play with parsed options; 0 (done or stopped), 2 (bad input)."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
-    from exo_bringup.recorder import StopRequest
-    from exo_control.bag import BagError, open_bag
+    from exo_bag.recorder import StopRequest
 
     def usage(message: str) -> int:
         print(f'{prog}: {message}', file=sys.stderr)
@@ -252,7 +260,7 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None, prog: str 
 
 
 def main(args: Optional[Sequence[str]] = None) -> int:
-    """``python -m exo_bringup.player BAG [options]``."""
+    """Entry point ``player`` (also ``python -m exo_bag.player BAG [options]``)."""
     from rclpy.utilities import remove_ros_args
     argv = list(sys.argv[1:] if args is None else args)
     parser = argparse.ArgumentParser(prog='player', description='Play a rosbag2 MCAP bag.')

@@ -1,14 +1,15 @@
 """The graph's bag recorder: every topic (or a list), raw CDR bytes into a rosbag2 MCAP bag.
 
-``ros2 run exo_bringup recorder [-a | TOPIC ...] [-o DIR] [--overwrite]
+``ros2 run exo_bag recorder [-a | TOPIC ...] [-o DIR] [--overwrite]
 [--compression-format {zstd,lz4,none}] [--use-sim-time] [--fail-on-loss]``
-(``ros2 bag record`` runs the same code).
+(``ros2 bag record`` runs the same code: :mod:`exo_bag.verb` builds its options with
+:func:`add_record_arguments` and calls :func:`run`).
 
 * Subscribes raw (no deserialization) to each selected topic as soon as it has a publisher;
   a periodic graph poll picks up topics that appear later. The subscription QoS follows
   rosbag2's rule: reliable / transient-local only if every publisher offers it; the queue is
   deep (:data:`RECORD_QOS`) so bursts of the 1 kHz graph do not overflow it.
-* Each message is written unchanged through :class:`exo_control.bag.BagWriter`; log time =
+* Each message is written unchanged through :class:`exo_bag.writer.BagWriter`; log time =
   receive time on the node clock (sim time when ``use_sim_time`` is true, else the DDS receive
   stamp), publish time = the source timestamp, sequence = the publication sequence number.
 * Lost messages: gaps in the publication sequence numbers, per topic and per publisher (told
@@ -17,7 +18,7 @@
 * After a callback takes one message, the subscription's queue is drained in a loop (bounded),
   which is what lets a Python process keep up with tens of kHz of small messages.
 * SIGINT/SIGTERM: the queues are drained, the bag is closed (summary + ``metadata.yaml``),
-  exit 0. After SIGKILL, :func:`exo_control.bag.recover` gets everything up to the last chunk
+  exit 0. After SIGKILL, :func:`exo_bag.recovery.recover` gets everything up to the last chunk
   written (chunks are written when full and at least every ``flush_period`` seconds).
 
 Parameters: ``output`` (bag folder; default ``runs/<UTC time>`` under the working directory),
@@ -42,6 +43,12 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from exo_bag.errors import BagError
+from exo_bag.interfaces import message_class
+from exo_bag.qos_yaml import qos_profiles_yaml
+from exo_bag.records import COMPRESSIONS
+from exo_bag.writer import BagWriter, check_output
 
 #: Subscription template: deep keep-last queue; reliability/durability adapted to the offers.
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
@@ -123,7 +130,6 @@ class Recorder(Node):
 
     def __init__(self, *, parameter_overrides=None):
         super().__init__('recorder', parameter_overrides=parameter_overrides or [])
-        from exo_control.bag import BagWriter, COMPRESSIONS
         self.declare_parameter('output', '')
         self.declare_parameter('topics', Parameter.Type.STRING_ARRAY)
         self.declare_parameter('compression', 'zstd')
@@ -185,7 +191,6 @@ class Recorder(Node):
         return not any(part.startswith('_') for part in name.split('/'))  # hidden topics
 
     def _discover(self) -> None:
-        from exo_control.bag import BagError, message_class, qos_profiles_yaml
         if self._closed:
             return
         for name, types in self.get_topic_names_and_types():
@@ -301,16 +306,17 @@ def build_parser(prog: str = 'recorder') -> argparse.ArgumentParser:
 
 
 def add_record_arguments(parser: argparse.ArgumentParser) -> None:
-    """The ``ros2 bag record`` options (shared with the ``ros2 bag`` verb)."""
+    """Add the recorder's options to ``parser``: the one definition of them, used by
+    :func:`build_parser` and by ``ros2 bag record`` (:mod:`exo_bag.verb`)."""
     parser.add_argument('topics', nargs='*', metavar='TOPIC', help='topics to record')
     parser.add_argument('-a', '--all', action='store_true', help='record every topic (default)')
     parser.add_argument('-o', '--output', help='bag folder (default runs/<UTC time>)')
     parser.add_argument('--overwrite', action='store_true', default=None,
-                        help='replace an existing bag')
+                        help='replace an existing bag folder')
     parser.add_argument('--compression-format', choices=('zstd', 'lz4', 'none'),
-                        help='chunk compression (default zstd)')
+                        help='MCAP chunk compression (default zstd)')
     parser.add_argument('--use-sim-time', action='store_true', default=None,
-                        help='stamp with /clock time')
+                        help='stamp messages with /clock time')
     parser.add_argument('--fail-on-loss', action='store_true', default=None,
                         help='exit 1 if a message was lost')
 
@@ -367,7 +373,6 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None,
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
-    from exo_control.bag import BagError, check_output
 
     try:
         overrides = overrides_from_args(ns)

@@ -186,7 +186,7 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
     """
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
-    from exo_control.bag import BagError, open_bag
+    from exo_bag import BagError, open_bag
     from exo_control.laws import CONTROLLERS
     from exo_graph import contract
     from exo_graph import qos as graph_qos
@@ -802,7 +802,7 @@ def parse_args(argv: Sequence[str]):
 
 def recorded_setup(path, controller: Optional[str], scenario: Optional[str]):
     """``(law, Scenario)`` of a replay: the options, else the bag's metadata, else defaults."""
-    from exo_control.bag import BagError, open_bag
+    from exo_bag import BagError, open_bag
     from exo_control.laws import controller_names
     from exo_description.scenario import DEFAULT_SCENARIO, ScenarioError, load_scenario
     try:
@@ -830,7 +830,7 @@ def run(ns, ros_args: Sequence[str]) -> int:
     """Load the bag, start the controllers, replay; the exit code."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
-    from exo_bringup.recorder import StopRequest
+    from exo_bag.recorder import StopRequest
     from exo_graph.runtime import make_executor
 
     controller, scenario = recorded_setup(ns.bag, ns.controller, ns.scenario)

@@ -1,6 +1,6 @@
 """``report BAG[=LABEL]... --out DIR``: metrics, figures and an HTML page from the project's bags.
 
-Reads MCAP bags written through :mod:`exo_control.bag` (the in-process ``experiment`` or the
+Reads MCAP bags written through :mod:`exo_bag` (the in-process ``experiment`` or the
 graph's recorder) and writes into ``DIR``:
 
 * ``metrics.json``: per bag the joint metrics (max and RMS ``|e|``, max ``|tau|``, torque total
@@ -472,7 +472,7 @@ def read_run(path: str, label: str, *, quiet: bool = False, switch_at: Optional[
         ``/joint_states`` with this robot's joints) or controller layout, or a bag without any
         actuated joint's controller_state (no metrics).
     """
-    from exo_control.bag import BagError, open_bag
+    from exo_bag import BagError, open_bag
     try:
         bag = open_bag(path)
     except BagError as exc:

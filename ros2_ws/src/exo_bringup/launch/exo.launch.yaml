@@ -211,7 +211,7 @@ launch:
 
 - node:
     if: $(var record)
-    pkg: exo_bringup
+    pkg: exo_bag
     exec: recorder
     output: screen
     param:

@@ -3,7 +3,7 @@
 ``experiment --controller {mfc,nftsmc,mfanftsmc,tde2} --scenario {rehab,paper} --duration S
 --switch-at S --out DIR`` runs the lockstep loop below and writes ``DIR/run.mcap`` (every step's ``/clock``,
 ``/joint_states``, ``/<joint>/effort_command`` and ``/<joint>/controller_state``, the topics
-and types of the ROS graph, through :mod:`exo_control.bag`) and ``DIR/metrics.json``.
+and types of the ROS graph, through :mod:`exo_bag`) and ``DIR/metrics.json``.
 
 One step k (stamp ``k * dt``), the same sequence as the lockstep graph:
 
@@ -191,7 +191,7 @@ class _BagEmitter:
     """Writes one step's messages, the graph's topics and QoS, through the bag module."""
 
     def __init__(self, writer, custom_data=None):
-        from exo_control.bag import qos_profiles_yaml
+        from exo_bag import qos_profiles_yaml
         from exo_graph import contract
         from exo_graph import qos as graph_qos
         self.writer = writer
@@ -321,7 +321,7 @@ def main(args=None) -> int:
             if ns.no_bag:
                 records = exp.run(progress=None if ns.quiet else progress)
             else:
-                from exo_control.bag import BagWriter
+                from exo_bag import BagWriter
                 bag_path = out / 'run.mcap'
                 with BagWriter(str(bag_path), overwrite=ns.overwrite) as writer:
                     records = exp.run(writer, progress=None if ns.quiet else progress)

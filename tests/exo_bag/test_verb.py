@@ -1,4 +1,4 @@
-"""``ros2 bag``: info, recover, record, play (ros2_lite.verb.bag), through the real CLI.
+"""``ros2 bag``: info, recover, record, play (exo_bag.verb), through the real CLI.
 
 Process tests are launch_testing style: their own ROS domain, readiness by discovery
 (``--wait-for-subscribers``, talkers that publish once matched), SIGINT, exit codes, no
@@ -11,9 +11,9 @@ import sys
 
 import pytest
 
-from exo_control import bag
-from exo_control.bag import BagWriter, open_bag
-from ros2_lite.verb.bag import BagVerb
+import exo_bag as bag
+from exo_bag import BagWriter, open_bag
+from exo_bag.verb import BagVerb
 
 DEADLINE = 60.0
 T0 = 1_700_000_000_000_000_000
@@ -37,11 +37,6 @@ def _string_bag(path, n=20, step_ns=10_000_000, with_clock=False, chunk_size=102
                 clock = Clock()
                 clock.clock.sec = 999
                 writer.write_message('/clock', clock, T0 + k * step_ns + 1)
-
-
-def _options(parser):
-    return {s for action in parser._actions for s in action.option_strings} | \
-        {action.dest for action in parser._actions if not action.option_strings}
 
 
 # -------------------------------------------------------------------------------------------
@@ -122,16 +117,56 @@ def test_recover_verb(tmp_path, ros2):
     assert result.returncode == 0 and f'Messages:          {len(got)}' in result.stdout
 
 
-def test_verb_options_match_recorder_and_player():
-    from exo_bringup import player, recorder
+def _subparsers():
     parser = argparse.ArgumentParser(prog='ros2 bag')
     BagVerb().add_arguments(parser, 'ros2')
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    assert set(sub.choices) == {'record', 'info', 'play', 'recover'}
-    assert _options(sub.choices['record']) == _options(recorder.build_parser())
-    play = argparse.ArgumentParser()
-    player.add_play_arguments(play)
-    assert _options(sub.choices['play']) == _options(play)
+    return sub.choices
+
+
+def test_verb_is_registered_by_exo_bag_and_listed_by_ros2(ros2):
+    from importlib import metadata
+    (point,) = [p for p in metadata.entry_points(group='ros2_lite.verb') if p.name == 'bag']
+    assert point.value == 'exo_bag.verb:BagVerb'
+    assert point.dist.name.replace('-', '_') == 'exo_bag'  # exo_bag's egg-info, not ros2_lite
+    result = ros2.run('--help')
+    assert result.returncode == 0 and 'bag' in result.stdout and 'unavailable' not in result.stdout
+    result = ros2.run('bag', '--help')
+    assert result.returncode == 0
+    for verb in ('record', 'info', 'play', 'recover'):
+        assert verb in result.stdout
+
+
+def test_record_options_parse_to_recorder_parameters():
+    from exo_bag import recorder
+    ns = _subparsers()['record'].parse_args(
+        ['/a', 'b', '-o', 'out', '--overwrite', '--compression-format', 'lz4', '--use-sim-time',
+         '--fail-on-loss'])
+    values = {p.name: p.value for p in recorder.overrides_from_args(ns)}
+    assert values == {'topics': ['/a', 'b'], 'output': 'out', 'overwrite': True,
+                      'compression': 'lz4', 'use_sim_time': True, 'fail_on_loss': True}
+    with pytest.raises(SystemExit):
+        _subparsers()['record'].parse_args(['--compression-format', 'bz2'])
+
+
+def test_play_options_and_defaults():
+    play = _subparsers()['play']
+    ns = play.parse_args(['b.mcap'])
+    assert (ns.bag, ns.rate, ns.topics, ns.start_offset, ns.loop, ns.clock, ns.remap,
+            ns.wait_for_subscribers) == ('b.mcap', 1.0, None, 0.0, False, None, [], False)
+    ns = play.parse_args(['b', '-r', '2', '--topics', '/x', 'y', '--start-offset', '1.5', '-l',
+                          '--clock', '--remap', '/a:=/b', '--remap', 'c:=d',
+                          '--wait-for-subscribers'])
+    assert (ns.rate, ns.topics, ns.start_offset, ns.loop, ns.clock, ns.remap,
+            ns.wait_for_subscribers) == (2.0, ['/x', 'y'], 1.5, True, 40.0,
+                                         ['/a:=/b', 'c:=d'], True)
+    assert play.parse_args(['b', '--clock', '100']).clock == 100.0
+
+
+def test_recover_and_info_options():
+    ns = _subparsers()['recover'].parse_args(['src', 'dst', '--overwrite'])
+    assert (ns.src, ns.dst, ns.overwrite) == ('src', 'dst', True)
+    assert _subparsers()['info'].parse_args(['x']).bag == 'x'
 
 
 # -------------------------------------------------------------------------------------------

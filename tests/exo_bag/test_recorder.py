@@ -1,4 +1,4 @@
-"""exo_bringup.recorder: the graph's bag recorder (unit parts and launch_testing-style runs).
+"""exo_bag.recorder: the graph's bag recorder (unit parts and launch_testing-style runs).
 
 The process tests start a small talker and the recorder as subprocesses in their own ROS
 domain; readiness is discovery (the talker publishes once every publisher has a subscriber)
@@ -17,10 +17,9 @@ import pytest
 from procs import Process
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from exo_bringup import recorder
-from exo_bringup.recorder import LossCounter, adapt_qos, default_output
-from exo_control import bag
-from exo_control.bag import BagError, open_bag, qos_from_yaml, recover
+import exo_bag as bag
+from exo_bag import BagError, cdr, open_bag, qos_from_yaml, recorder, recover
+from exo_bag.recorder import LossCounter, adapt_qos, default_output
 
 DEADLINE = 60.0
 
@@ -105,7 +104,7 @@ def _talker(n, rate, hold=False, clock=False, late=True, txt=True):
 
 
 def _recorder(*args, name='recorder'):
-    return Process([sys.executable, '-m', 'exo_bringup.recorder', *map(str, args)], name=name,
+    return Process([sys.executable, '-m', 'exo_bag.recorder', *map(str, args)], name=name,
                    new_session=True)
 
 
@@ -120,7 +119,7 @@ def _expected_js(i):
 
 def _wire(msg):
     from rclpy.serialization import serialize_message
-    return bag._cdr_normalized(serialize_message(msg), bag._cdr_plan(type(msg)))
+    return cdr.normalized(serialize_message(msg), cdr.cdr_plan(type(msg)))
 
 
 def _stop(process, sig=signal.SIGINT):

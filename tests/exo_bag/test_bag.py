@@ -1,4 +1,4 @@
-"""exo_control.bag: rosbag2-compatible MCAP writing, reading, recovery, QoS YAML, definitions.
+"""exo_bag: rosbag2-compatible MCAP writing, reading, recovery, QoS YAML, definitions.
 
 Files written by BagWriter are decoded by independent readers: mcap (+ mcap-ros2-support) and
 the pure-Python rosbags library.
@@ -12,8 +12,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from exo_control import bag
-from exo_control.bag import (BagError, BagWriter, message_definition, open_bag, qos_from_yaml,
+import exo_bag as bag
+from exo_bag import cdr
+from exo_bag import (BagError, BagWriter, message_definition, open_bag, qos_from_yaml,
                              qos_profiles_yaml, recover)
 
 rclpy = pytest.importorskip('rclpy')
@@ -32,8 +33,8 @@ JS_QOS = QoSProfile(depth=7, reliability=ReliabilityPolicy.RELIABLE,
 
 
 def _share_text(pkg, name):
-    from exo_control.bag import _share_dir
-    with open(os.path.join(_share_dir(pkg), 'msg', name + '.msg'), encoding='utf-8') as stream:
+    from exo_bag.interfaces import share_dir
+    with open(os.path.join(share_dir(pkg), 'msg', name + '.msg'), encoding='utf-8') as stream:
         return stream.read()
 
 
@@ -49,7 +50,7 @@ def _joint_state(i):
 
 def _wire(msg):
     """The bytes DDS would carry for ``msg`` (exact length, zero padding)."""
-    return bag._cdr_normalized(serialize_message(msg), bag._cdr_plan(type(msg)))
+    return cdr.normalized(serialize_message(msg), cdr.cdr_plan(type(msg)))
 
 
 def _write_sample(path, n=300, **kwargs):
