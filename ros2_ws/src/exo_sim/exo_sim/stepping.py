@@ -1,0 +1,373 @@
+"""The simulator's two steppers, plain Python (no ROS, no clock of their own).
+
+Both drive a plant (:class:`exo_sim.plant.ExoPlant` or anything with its ``state()`` and
+``step(torques)``) and apply the measurement noise (:class:`exo_sim.noise.MeasurementNoise`, or
+anything with its ``apply(q, qdot)``; ``None``: no noise) to every state they hand out for
+publication. Times are passed in by the caller (wall seconds of one monotonic clock); stamps
+are integer nanoseconds of sim time, step ``k`` at ``k * step_ns``. The node
+(:mod:`exo_sim.sim_node`) only moves messages and logs what these classes return.
+
+:class:`LockstepStepper`
+    Step ``k`` is applied when every expected joint's command for step ``k`` has been accepted
+    and the reference covers step ``k + 1`` (the last step of a run with ``total_steps`` needs
+    no reference beyond it). A step that waits longer than ``step_timeout`` is reported once
+    (:class:`SlowStep`, with the missing joints and the count of slow steps so far); one that
+    waits longer than ``stall_limit`` stalls the run (:class:`Stall`, the stepper finishes).
+:class:`RealtimeStepper`
+    The bookkeeping of the 1 kHz wall-clock schedule: step ``k``'s deadline, zero-order hold
+    of the newest command per joint, a command older than ``command_timeout_ns`` (or never
+    received, or non-finite) replaced by zero torque and counted per expected joint ("safe
+    torque off"), late commands, overruns and the step-start jitter; :meth:`status_values`
+    are the counters published on ``/sim/status`` and logged at exit. Thread-safe between one
+    stepping thread and one thread delivering commands.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import threading
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from exo_description.model import ACTUATED_JOINTS
+from exo_graph.contract import STEP_NS
+
+__all__ = ['Observation', 'Offer', 'Advanced', 'SlowStep', 'Stall', 'LockstepStepper',
+           'JitterStats', 'RealtimeStepper']
+
+
+@dataclass(frozen=True)
+class Observation:
+    """A state to publish: its sim-time stamp and the measured (noisy) joint state."""
+
+    stamp_ns: int
+    q: Tuple[float, ...]
+    qdot: Tuple[float, ...]
+    effort: Tuple[float, ...]
+
+
+class _Stepper:
+    """What both steppers share: the step index, the plant, the noisy observation."""
+
+    def __init__(self, expected: Sequence[str], noise=None, *, total_steps: int = 0,
+                 joints: Sequence[str] = ACTUATED_JOINTS, step_ns: int = STEP_NS) -> None:
+        self.expected = tuple(expected)
+        self.joints = tuple(joints)
+        unknown = [j for j in self.expected if j not in self.joints]
+        if unknown or not self.expected:
+            raise ValueError(f'expected joints: unknown or empty {unknown or []}')
+        if total_steps < 0:
+            raise ValueError(f'total_steps: must be >= 0, got {total_steps}')
+        self.noise = noise
+        self.total_steps = int(total_steps)
+        self.step_ns = int(step_ns)
+        self.plant = None
+        self.k = 0
+        self.started = False
+        self.finished = False
+
+    @property
+    def stamp_ns(self) -> int:
+        """Sim time of step ``k`` (ns)."""
+        return self.k * self.step_ns
+
+    @property
+    def sim_time_s(self) -> float:
+        return self.k * self.step_ns / 1e9
+
+    def _start(self, plant) -> None:
+        self.plant = plant
+        self.started = True
+
+    def observe(self) -> Observation:
+        """State ``k`` as published: the plant's state with this sample's noise (one draw)."""
+        st = self.plant.state()
+        q, qdot = (st.q, st.qdot) if self.noise is None else self.noise.apply(st.q, st.qdot)
+        return Observation(self.stamp_ns, q, qdot, st.effort)
+
+
+# ---------------------------------------------------------------------------- lockstep
+class Offer(enum.Enum):
+    """What :meth:`LockstepStepper.offer` did with a command."""
+
+    ACCEPTED = 'accepted'
+    #: accepted as zero torque: the effort was not finite
+    NON_FINITE = 'non-finite'
+    #: ignored: the command is for another step than ``k``
+    WRONG_STEP = 'wrong step'
+    #: ignored silently: not started yet, or not an expected joint
+    IGNORED = 'ignored'
+
+
+@dataclass(frozen=True)
+class Advanced:
+    """Step ``step`` was applied; ``after_wait``: it had been reported slow; ``last``: the run
+    is complete (``total_steps`` reached, the stepper has finished)."""
+
+    step: int
+    after_wait: bool
+    last: bool
+
+
+@dataclass(frozen=True)
+class SlowStep:
+    """Step ``step`` has waited ``waited`` s (> step_timeout); ``missing``: the joints whose
+    command has not arrived (empty: the reference does not cover the next step);
+    ``slow_steps``: the slow steps so far, this one included."""
+
+    step: int
+    waited: float
+    missing: Tuple[str, ...]
+    slow_steps: int
+
+
+@dataclass(frozen=True)
+class Stall:
+    """Step ``step`` has waited ``waited`` s (> stall_limit): the run stops (with an error)."""
+
+    step: int
+    waited: float
+    missing: Tuple[str, ...]
+
+
+class LockstepStepper(_Stepper):
+    """Deterministic stepping: step ``k`` waits for every expected command and the reference.
+
+    Parameters
+    ----------
+    expected : sequence of str
+        The joints whose command each step waits for (the others get zero torque).
+    noise : MeasurementNoise or None
+    total_steps : int
+        Steps of the run (0: until stopped); after the last one the stepper finishes.
+    step_timeout, stall_limit : float
+        Wall seconds a step may wait before it is reported slow, and before the run stalls.
+    joints : sequence of str
+        The plant's actuated joints, in the order ``plant.step`` takes torques.
+    """
+
+    def __init__(self, expected: Sequence[str], noise=None, *, total_steps: int = 0,
+                 step_timeout: float = 1.0, stall_limit: float = 10.0,
+                 joints: Sequence[str] = ACTUATED_JOINTS, step_ns: int = STEP_NS) -> None:
+        super().__init__(expected, noise, total_steps=total_steps, joints=joints,
+                         step_ns=step_ns)
+        self.step_timeout = float(step_timeout)
+        self.stall_limit = float(stall_limit)
+        self.commands: Dict[str, float] = {}
+        self.covered_ns: Optional[int] = None
+        #: steps reported slow so far
+        self.slow_steps = 0
+        self._wait_started: Optional[float] = None
+        self._wait_reported = False
+
+    def start(self, plant, now: float) -> None:
+        """Start at step 0 with ``plant`` in its initial state; step 0's wait begins at ``now``."""
+        self._start(plant)
+        self._wait_started = now
+
+    def cover(self, end_ns: int) -> None:
+        """The reference is known up to (excluding) ``end_ns``."""
+        if self.covered_ns is None or end_ns > self.covered_ns:
+            self.covered_ns = end_ns
+
+    def offer(self, joint: str, stamp_ns: int, effort: float) -> Offer:
+        """A command for ``joint`` answering the state stamped ``stamp_ns``."""
+        if not self.started or joint not in self.expected:
+            return Offer.IGNORED
+        if stamp_ns != self.stamp_ns:
+            return Offer.WRONG_STEP
+        verdict = Offer.ACCEPTED
+        if not math.isfinite(effort):
+            effort, verdict = 0.0, Offer.NON_FINITE
+        self.commands[joint] = effort
+        return verdict
+
+    def missing(self) -> Tuple[str, ...]:
+        """The expected joints whose command for step ``k`` has not been accepted yet."""
+        return tuple(j for j in self.expected if j not in self.commands)
+
+    def _last(self) -> bool:
+        return bool(self.total_steps) and self.k + 1 >= self.total_steps
+
+    def ready(self) -> bool:
+        """Whether step ``k`` can be applied now."""
+        if self.finished or not self.started or len(self.commands) < len(self.expected):
+            return False
+        return self._last() or (self.covered_ns is not None
+                                and self.covered_ns > (self.k + 1) * self.step_ns)
+
+    def advance(self, now: float) -> Optional[Advanced]:
+        """Apply step ``k`` if :meth:`ready` (else None); the next wait begins at ``now``."""
+        if not self.ready():
+            return None
+        last = self._last()
+        taus = [self.commands.get(j, 0.0) for j in self.joints]
+        self.commands = {}
+        self.plant.step(taus)
+        self.k += 1
+        done = Advanced(step=self.k - 1, after_wait=self._wait_reported, last=last)
+        self._wait_started = now
+        self._wait_reported = False
+        if last:
+            self.finished = True
+        return done
+
+    def check(self, now: float) -> List[object]:
+        """The step timeout and stall bookkeeping at ``now``: a :class:`SlowStep` (once per
+        step) and/or a :class:`Stall` (the stepper finishes); empty when all is well."""
+        if not self.started or self.finished or self._wait_started is None:
+            return []
+        events: List[object] = []
+        waited = now - self._wait_started
+        if waited > self.step_timeout and not self._wait_reported:
+            self.slow_steps += 1
+            self._wait_reported = True
+            events.append(SlowStep(self.k, waited, self.missing(), self.slow_steps))
+        if waited > self.stall_limit:
+            events.append(Stall(self.k, waited, self.missing()))
+            self.finished = True
+        return events
+
+
+# ---------------------------------------------------------------------------- realtime
+class JitterStats:
+    """Running statistics of the step-start lateness (us): count, mean, std, max.
+
+    :meth:`figures` gives the ``/sim/status`` entries; more figures (e.g. percentiles) belong
+    here, next to the samples' running sums.
+    """
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.sum_us = 0.0
+        self.sum2_us = 0.0
+        self.max_us = 0.0
+
+    def add(self, jitter_us: float) -> None:
+        self.count += 1
+        self.sum_us += jitter_us
+        self.sum2_us += jitter_us * jitter_us
+        self.max_us = max(self.max_us, jitter_us)
+
+    def figures(self) -> Dict[str, float]:
+        n = max(self.count, 1)
+        mean = self.sum_us / n
+        std = math.sqrt(max(self.sum2_us / n - mean * mean, 0.0))
+        return {'jitter_mean_us': round(mean, 1), 'jitter_std_us': round(std, 1),
+                'jitter_max_us': round(self.max_us, 1)}
+
+
+class RealtimeStepper(_Stepper):
+    """The 1 kHz wall-clock schedule's bookkeeping (the caller waits and reads the clock).
+
+    Per step: the caller waits until :meth:`deadline`, publishes :meth:`observe` and calls
+    :meth:`step` with the step's actual start time; the returned flag says whether the status
+    is due (every ``status_period`` wall s). :meth:`command` may be called from another thread.
+
+    Parameters
+    ----------
+    expected : sequence of str
+        The joints whose safe-torque-off steps are counted (and reported).
+    noise : MeasurementNoise or None
+    command_timeout_ns : int
+        A held command older than this (sim ns) relative to the state being answered gives
+        zero torque.
+    total_steps : int
+        Steps of the run (0: until stopped).
+    status_period : float
+        Wall seconds between two status publications.
+    """
+
+    def __init__(self, expected: Sequence[str], noise=None, *, command_timeout_ns: int,
+                 total_steps: int = 0, status_period: float = 1.0,
+                 joints: Sequence[str] = ACTUATED_JOINTS, step_ns: int = STEP_NS) -> None:
+        super().__init__(expected, noise, total_steps=total_steps, joints=joints,
+                         step_ns=step_ns)
+        self.command_timeout_ns = int(command_timeout_ns)
+        self.status_period = float(status_period)
+        self.dt = self.step_ns / 1e9
+        #: newest command per joint: (effort, stamp_ns)
+        self.latest: Dict[str, Tuple[float, int]] = {}
+        self.steps = 0
+        self.overruns = 0
+        self.late_commands = 0
+        self.jitter = JitterStats()
+        #: steps with zero torque because the command was missing, stale or non-finite
+        self.safe_off_steps: Dict[str, int] = {j: 0 for j in self.expected}
+        self._t0: Optional[float] = None
+        self._prev_start: Optional[float] = None
+        self._last_status: Optional[float] = None
+        self._lock = threading.Lock()
+
+    def start(self, plant, t0: float) -> None:
+        """Start at step 0 with ``plant``; step ``k`` is due at ``t0 + k * dt``."""
+        self._start(plant)
+        self._t0 = t0
+        self._last_status = t0
+
+    def deadline(self) -> float:
+        """When step ``k`` is due (same clock as ``t0``)."""
+        return self._t0 + self.k * self.dt
+
+    def command(self, joint: str, stamp_ns: int, effort: float) -> None:
+        """A command for ``joint`` answering the state stamped ``stamp_ns`` (zero-order held
+        until a newer one arrives). Counted late when it answers a state older than the one
+        before the current step."""
+        with self._lock:
+            if self.started and stamp_ns < self.stamp_ns - self.step_ns:
+                self.late_commands += 1
+            prev = self.latest.get(joint)
+            if prev is None or stamp_ns >= prev[1]:
+                self.latest[joint] = (effort, stamp_ns)
+
+    def torques(self) -> List[float]:
+        """Step ``k``'s torques (``joints`` order), counting safe torque off per expected joint."""
+        stamp = self.stamp_ns
+        taus = []
+        with self._lock:
+            for j in self.joints:
+                cmd = self.latest.get(j)
+                if cmd is None or stamp - cmd[1] > self.command_timeout_ns \
+                        or not math.isfinite(cmd[0]):
+                    taus.append(0.0)
+                    if j in self.safe_off_steps:
+                        self.safe_off_steps[j] += 1
+                else:
+                    taus.append(cmd[0])
+        return taus
+
+    def step(self, start: float) -> bool:
+        """Apply step ``k``, which started at ``start``; whether the status is due now.
+
+        The jitter is ``start`` minus the deadline; a gap of more than two periods since the
+        previous step's start is an overrun. After the last step (``total_steps``) the stepper
+        has finished.
+        """
+        self.jitter.add((start - self.deadline()) * 1e6)
+        if self._prev_start is not None and start - self._prev_start > 2 * self.dt:
+            self.overruns += 1
+        self._prev_start = start
+        self.plant.step(self.torques())
+        self.k += 1
+        self.steps += 1
+        if self.total_steps and self.k >= self.total_steps:
+            self.finished = True
+        if start - self._last_status >= self.status_period:
+            self._last_status = start
+            return True
+        return False
+
+    def status_values(self) -> Dict[str, float]:
+        """The counters published on ``/sim/status`` and logged at exit, in this order."""
+        out: Dict[str, float] = {'steps': self.steps, 'overruns': self.overruns,
+                                 'late_commands': self.late_commands}
+        out.update(self.jitter.figures())
+        out['sim_time_s'] = self.sim_time_s
+        for j in self.expected:
+            out[f'safe_torque_off_steps/{j}'] = self.safe_off_steps[j]
+        return out
+
+    def safe_torque_off(self) -> bool:
+        """Whether any expected joint has had a safe-torque-off step."""
+        return any(self.safe_off_steps.values())

@@ -1,0 +1,350 @@
+"""The simulator's steppers (exo_sim.stepping): plain Python, a fake plant, hand-made times."""
+
+import math
+
+import pytest
+
+from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
+from exo_sim.noise import MeasurementNoise
+from exo_sim.plant import PlantState
+from exo_sim.stepping import (Advanced, JitterStats, LockstepStepper, Offer, RealtimeStepper,
+                              SlowStep, Stall)
+
+STEP = 1_000_000
+A, B = 'left_knee_fe', 'right_hip_fe'
+
+
+class FakePlant:
+    """Records the torques of every step; its state is the step count on every joint."""
+
+    def __init__(self):
+        self.steps = []
+
+    def step(self, torques):
+        self.steps.append(list(torques))
+
+    def state(self):
+        n = float(len(self.steps))
+        return PlantState(q=(n,) * 12, qdot=(-n,) * 12, effort=(0.5,) * 12)
+
+
+def tau(taus, joint):
+    return taus[ACTUATED_JOINTS.index(joint)]
+
+
+# ---------------------------------------------------------------------------- lockstep
+def lockstep(expected=(A, B), total_steps=0, **kw):
+    st = LockstepStepper(expected, total_steps=total_steps, step_timeout=1.0,
+                         stall_limit=10.0, **kw)
+    plant = FakePlant()
+    st.start(plant, now=100.0)
+    return st, plant
+
+
+def test_lockstep_waits_for_every_expected_joint():
+    st, plant = lockstep()
+    st.cover(10 * STEP)
+    assert st.offer(A, 0, 3.0) is Offer.ACCEPTED
+    assert not st.ready() and st.advance(100.1) is None and plant.steps == []
+    assert st.missing() == (B,)
+    assert st.offer(B, 0, -2.0) is Offer.ACCEPTED
+    assert st.ready()
+    assert st.advance(100.2) == Advanced(step=0, after_wait=False, last=False)
+    assert st.k == 1 and st.stamp_ns == STEP and st.commands == {}
+    # torques in ACTUATED_JOINTS order, the joints nobody commands get zero
+    (taus,) = plant.steps
+    assert len(taus) == 10 and tau(taus, A) == 3.0 and tau(taus, B) == -2.0
+    assert sum(abs(t) for t in taus) == 5.0
+    # step 1 needs both commands again
+    assert st.missing() == (A, B) and not st.ready()
+
+
+def test_lockstep_ignores_commands_before_start_and_from_unexpected_joints():
+    st = LockstepStepper((A,))
+    assert st.offer(A, 0, 1.0) is Offer.IGNORED and st.commands == {}
+    st.start(FakePlant(), 0.0)
+    assert st.offer(B, 0, 1.0) is Offer.IGNORED and st.commands == {}
+    assert st.offer(A, 0, 1.0) is Offer.ACCEPTED
+
+
+def test_lockstep_ignores_commands_for_a_past_or_future_step():
+    st, plant = lockstep(expected=(A,))
+    st.cover(10 * STEP)
+    st.offer(A, 0, 1.0)
+    st.advance(0.0)
+    assert st.k == 1
+    assert st.offer(A, 0, 9.0) is Offer.WRONG_STEP          # past
+    assert st.offer(A, 2 * STEP, 9.0) is Offer.WRONG_STEP   # future
+    assert st.commands == {} and not st.ready()
+    assert st.offer(A, STEP, 4.0) is Offer.ACCEPTED
+    st.advance(0.0)
+    assert [tau(t, A) for t in plant.steps] == [1.0, 4.0]
+
+
+def test_lockstep_non_finite_command_is_zero_torque():
+    st, plant = lockstep(expected=(A,))
+    st.cover(10 * STEP)
+    assert st.offer(A, 0, math.nan) is Offer.NON_FINITE
+    st.advance(0.0)
+    assert tau(plant.steps[0], A) == 0.0
+    assert st.offer(A, STEP, math.inf) is Offer.NON_FINITE
+
+
+def test_lockstep_advances_only_when_the_reference_covers_the_next_step():
+    st, plant = lockstep(expected=(A,))
+    st.offer(A, 0, 1.0)
+    assert not st.ready()                    # no reference yet
+    st.cover(STEP)                           # covers step 0 only: [0, 1 ms)
+    assert not st.ready() and st.advance(0.0) is None
+    st.cover(2 * STEP)                       # covers step 1
+    st.cover(STEP)                           # an older chunk never shrinks the coverage
+    assert st.covered_ns == 2 * STEP and st.ready()
+    st.advance(0.0)
+    st.offer(A, STEP, 1.0)
+    assert not st.ready()                    # step 2 is not covered
+    st.cover(3 * STEP)
+    assert st.advance(0.0).step == 1 and len(plant.steps) == 2
+
+
+def test_lockstep_last_step_needs_no_reference_and_finishes():
+    st, plant = lockstep(expected=(A,), total_steps=2)
+    st.cover(2 * STEP)
+    st.offer(A, 0, 1.0)
+    assert st.advance(0.0) == Advanced(0, False, False)
+    st.offer(A, STEP, 1.0)                   # step 1 is the last: step 2 need not be covered
+    assert st.advance(0.0) == Advanced(1, False, True)
+    assert st.finished and st.k == 2
+    st.offer(A, 2 * STEP, 1.0)
+    assert not st.ready() and st.advance(0.0) is None and len(plant.steps) == 2
+    assert st.check(1e6) == []               # a finished run has no slow steps
+
+
+def test_lockstep_reports_missing_joints_after_step_timeout_once():
+    st, _ = lockstep()
+    st.cover(10 * STEP)
+    st.offer(B, 0, 1.0)
+    assert st.check(100.9) == []
+    (event,) = st.check(101.5)
+    assert event == SlowStep(step=0, waited=1.5, missing=(A,), slow_steps=1)
+    assert st.check(102.0) == []             # once per step
+    st.offer(A, 0, 1.0)
+    assert st.advance(102.5) == Advanced(step=0, after_wait=True, last=False)
+    # the next step's wait starts at the advance
+    assert st.check(103.4) == []
+    (event,) = st.check(103.6)
+    assert event.step == 1 and event.missing == (A, B) and event.slow_steps == 2
+    assert st.slow_steps == 2
+
+
+def test_lockstep_slow_step_waiting_for_the_reference_has_no_missing_joints():
+    st, _ = lockstep(expected=(A,))
+    st.offer(A, 0, 1.0)
+    (event,) = st.check(102.0)
+    assert event.missing == ()
+
+
+def test_lockstep_stalls_after_stall_limit():
+    st, plant = lockstep()
+    st.cover(10 * STEP)
+    st.offer(A, 0, 1.0)
+    assert [type(e) for e in st.check(101.5)] == [SlowStep]
+    assert st.check(109.9) == []
+    (event,) = st.check(110.5)
+    assert event == Stall(step=0, waited=10.5, missing=(B,))
+    assert st.finished
+    st.offer(B, 0, 1.0)
+    assert st.advance(111.0) is None and plant.steps == []
+    assert st.check(120.0) == []
+
+
+def test_lockstep_slow_and_stall_in_one_check():
+    st, _ = lockstep()
+    events = st.check(111.0)
+    assert [type(e) for e in events] == [SlowStep, Stall]
+    assert events[0].missing == events[1].missing == (A, B)
+
+
+def test_lockstep_observation_carries_the_stamp_and_the_noise():
+    noise = MeasurementNoise(ALL_JOINTS, ACTUATED_JOINTS, q_std=0.01, qdot_std=0.1, seed=3)
+    st = LockstepStepper((A,), noise)
+    st.start(FakePlant(), 0.0)
+    st.cover(10 * STEP)
+    st.offer(A, 0, 0.0)
+    st.advance(0.0)
+    obs = st.observe()
+    want_q, want_v = MeasurementNoise(ALL_JOINTS, ACTUATED_JOINTS, q_std=0.01, qdot_std=0.1,
+                                      seed=3).apply((1.0,) * 12, (-1.0,) * 12)
+    assert obs.stamp_ns == STEP and obs.q == want_q and obs.qdot == want_v
+    assert obs.effort == (0.5,) * 12
+    # without noise the plant's state passes through
+    st2, _ = lockstep(expected=(A,))
+    assert st2.observe().q == (0.0,) * 12
+
+
+def test_lockstep_bad_arguments():
+    with pytest.raises(ValueError):
+        LockstepStepper(())
+    with pytest.raises(ValueError):
+        LockstepStepper(('no_such_joint',))
+    with pytest.raises(ValueError):
+        LockstepStepper((A,), total_steps=-1)
+
+
+def test_lockstep_with_the_real_plant_equals_stepping_the_plant():
+    from exo_sim.plant import ExoPlant
+    with ExoPlant(initial_positions={A: 0.3}) as stepped, \
+            ExoPlant(initial_positions={A: 0.3}) as direct:
+        st = LockstepStepper(ACTUATED_JOINTS, total_steps=5)
+        st.start(stepped, 0.0)
+        st.cover(100 * STEP)
+        for k in range(5):
+            for i, j in enumerate(ACTUATED_JOINTS):
+                st.offer(j, k * STEP, 0.5 * i - 2.0)
+            assert st.advance(0.0).step == k
+            direct.step([0.5 * i - 2.0 for i in range(10)])
+        assert st.finished
+        assert stepped.state() == direct.state()
+
+
+# ---------------------------------------------------------------------------- realtime
+DT = 1e-3
+
+
+def realtime(expected=(A, B), timeout_ns=20 * STEP, total_steps=0, t0=50.0):
+    st = RealtimeStepper(expected, command_timeout_ns=timeout_ns, total_steps=total_steps)
+    plant = FakePlant()
+    st.start(plant, t0)
+    return st, plant
+
+
+def run_on_time(st, n):
+    """Step ``n`` times exactly at the deadlines; the status flags."""
+    return [st.step(st.deadline()) for _ in range(n)]
+
+
+def test_realtime_schedule():
+    st, plant = realtime(t0=50.0)
+    assert st.deadline() == 50.0
+    run_on_time(st, 3)
+    assert st.k == st.steps == 3 and len(plant.steps) == 3
+    assert st.deadline() == pytest.approx(50.003, abs=1e-12)
+    assert st.stamp_ns == 3 * STEP and st.sim_time_s == 0.003
+
+
+def test_realtime_holds_the_newest_command_per_joint():
+    st, plant = realtime()
+    st.command(A, 0, 7.0)
+    run_on_time(st, 5)
+    assert [tau(t, A) for t in plant.steps] == [7.0] * 5
+    st.command(A, 5 * STEP, 8.0)
+    st.command(A, 3 * STEP, 9.0)             # older than the held one: not taken
+    st.step(st.deadline())
+    assert tau(plant.steps[-1], A) == 8.0
+    st.command(A, 5 * STEP, 10.0)            # same stamp: the later one wins
+    st.step(st.deadline())
+    assert tau(plant.steps[-1], A) == 10.0
+    assert st.latest[A] == (10.0, 5 * STEP)
+
+
+def test_realtime_zeroes_a_command_older_than_command_timeout():
+    st, plant = realtime(timeout_ns=3 * STEP)
+    st.command(A, 0, 7.0)
+    st.command(B, 0, 1.0)
+    run_on_time(st, 5)                       # steps 0..4: age 0..4 ms
+    assert [tau(t, A) for t in plant.steps] == [7.0, 7.0, 7.0, 7.0, 0.0]
+    assert st.safe_off_steps == {A: 1, B: 1}
+    st.command(A, 5 * STEP, 2.0)             # a fresh one ends the safe torque off
+    run_on_time(st, 1)
+    assert tau(plant.steps[-1], A) == 2.0
+    assert st.safe_off_steps == {A: 1, B: 2}
+    assert st.safe_torque_off()
+
+
+def test_realtime_missing_and_non_finite_commands_count_per_expected_joint():
+    st, plant = realtime(expected=(A, B))
+    st.command(B, 0, math.nan)
+    st.command('left_hip_aa', 0, 3.0)        # not expected: applied, never counted
+    run_on_time(st, 4)
+    assert all(tau(t, A) == 0.0 and tau(t, B) == 0.0 for t in plant.steps)
+    assert all(tau(t, 'left_hip_aa') == 3.0 for t in plant.steps)
+    assert st.safe_off_steps == {A: 4, B: 4}
+    values = st.status_values()
+    assert values['safe_torque_off_steps/left_knee_fe'] == 4
+    assert 'safe_torque_off_steps/left_hip_aa' not in values
+    # a joint nobody expects gets zero torque when silent, and no counter
+    st2, plant2 = realtime(expected=(A,))
+    st2.command(A, 0, 1.0)
+    run_on_time(st2, 2)
+    assert st2.safe_off_steps == {A: 0} and not st2.safe_torque_off()
+    assert tau(plant2.steps[0], B) == 0.0
+
+
+def test_realtime_counts_late_commands():
+    st = RealtimeStepper((A,), command_timeout_ns=20 * STEP)
+    st.command(A, 0, 1.0)                    # before the start: never late
+    st.start(FakePlant(), 0.0)
+    run_on_time(st, 5)                       # k = 5: state 4 answers the current step
+    st.command(A, 4 * STEP, 1.0)             # answers the last published state: on time
+    st.command(A, 3 * STEP, 1.0)             # one step behind it: late
+    st.command(B, 0, 1.0)                    # any joint's late command counts
+    assert st.late_commands == 2
+    assert st.status_values()['late_commands'] == 2
+
+
+def test_realtime_jitter_and_overruns():
+    st, _ = realtime(t0=10.0)
+    # starts 0, 100, 50, 400 us after their deadlines: gaps of at most 1.35 ms
+    for late_us in (0.0, 100.0, 50.0, 400.0):
+        st.step(st.deadline() + late_us * 1e-6)
+    assert st.overruns == 0
+    st.step(st.deadline() + 2500e-6)         # 3.1 ms after the previous start: an overrun
+    assert st.overruns == 1
+    st.step(st.deadline() + 2000e-6)         # 0.5 ms after the previous start: none
+    assert st.overruns == 1
+    samples = [0.0, 100.0, 50.0, 400.0, 2500.0, 2000.0]
+    mean = sum(samples) / len(samples)
+    std = math.sqrt(sum(s * s for s in samples) / len(samples) - mean * mean)
+    values = st.status_values()
+    assert values['jitter_mean_us'] == pytest.approx(round(mean, 1), abs=0.051)
+    assert values['jitter_std_us'] == pytest.approx(round(std, 1), abs=0.051)
+    assert values['jitter_max_us'] == pytest.approx(2500.0, abs=0.051)
+    assert values['steps'] == 6 and values['overruns'] == 1
+
+
+def test_jitter_stats_figures():
+    js = JitterStats()
+    assert js.figures() == {'jitter_mean_us': 0.0, 'jitter_std_us': 0.0, 'jitter_max_us': 0.0}
+    for x in (10.0, 20.0, 30.0):
+        js.add(x)
+    figs = js.figures()
+    assert figs['jitter_mean_us'] == 20.0
+    assert figs['jitter_std_us'] == pytest.approx(round(math.sqrt(200 / 3), 1))
+    assert figs['jitter_max_us'] == 30.0 and js.count == 3
+
+
+def test_realtime_status_period_and_end_of_run():
+    st, _ = realtime(total_steps=2500)
+    due = run_on_time(st, 2500)
+    # status due at the first step started >= 1 s after the start, then 1 s after that
+    assert [i for i, d in enumerate(due) if d] == [1000, 2000]
+    assert st.finished and st.k == 2500
+
+
+def test_realtime_status_values_order_and_types():
+    st, _ = realtime(expected=(A, B))
+    st.command(A, 0, 1.0)
+    run_on_time(st, 3)
+    values = st.status_values()
+    assert list(values) == ['steps', 'overruns', 'late_commands', 'jitter_mean_us',
+                            'jitter_std_us', 'jitter_max_us', 'sim_time_s',
+                            f'safe_torque_off_steps/{A}', f'safe_torque_off_steps/{B}']
+    assert values['steps'] == 3 and values['sim_time_s'] == 0.003
+    assert values[f'safe_torque_off_steps/{A}'] == 0
+    assert values[f'safe_torque_off_steps/{B}'] == 3
+
+
+def test_realtime_observation_is_state_k():
+    st, _ = realtime()
+    run_on_time(st, 2)
+    obs = st.observe()
+    assert obs.stamp_ns == 2 * STEP and obs.q == (2.0,) * 12
