@@ -30,6 +30,9 @@ only (the plant's true state is unchanged), from a generator seeded by ``noise_s
 
 With ``duration`` > 0 (sim s) the node exits 0 after that many steps (the launch file then shuts
 the graph down).
+
+The stepping itself (what a step waits for, the plant step, the timeout/stall and realtime
+counters) is plain Python in :mod:`exo_sim.stepping`; this node is its graph adapter.
 """
 
 from __future__ import annotations
@@ -58,6 +61,7 @@ from exo_graph.runtime import ProcessExit, run_nodes
 from exo_gait.messages import msg_to_chunk
 from exo_sim.messages import clock_msg, joint_state_msg, time_msg
 from exo_sim.noise import MeasurementNoise
+from exo_sim.stepping import (LockstepStepper, Offer, RealtimeStepper, SlowStep, Stall)
 
 MODES = ('lockstep', 'realtime')
 #: The controller layer's node names are this prefix + the joint name.
@@ -76,7 +80,12 @@ def _float_param(node: Node, name: str, default: float, description: str) -> flo
 
 
 class SimNode(Node):
-    """Thin adapter: plant core + lockstep/realtime stepping + graph I/O."""
+    """Thin adapter: parameters, graph I/O and timers around a stepper of :mod:`exo_sim.stepping`.
+
+    The mode is chosen once, in the constructor: :class:`_Lockstep` (a step advances from the
+    callbacks that complete it; the watchdog timer reports slow steps and stalls) or
+    :class:`_Realtime` (a 1 kHz wall-clock thread), each with its stepper.
+    """
 
     def __init__(self, *, exit_: ProcessExit):
         # The simulator is the clock source: it runs on wall time itself.
@@ -128,7 +137,6 @@ class SimNode(Node):
         if self.initial_state not in ('reference', 'zero'):
             raise ValueError(f'parameter initial_state: {self.initial_state!r} is not one of '
                              'reference, zero')
-        self.total_steps = int(round(self.duration * 1e9 / STEP_NS)) if self.duration else 0
         # measurement noise on the published actuated q, qdot (the plant's state is untouched)
         noise_q = _float_param(self, 'noise_q_std', 0.0,
                                'std of Gaussian noise on the published actuated q (rad)')
@@ -140,22 +148,20 @@ class SimNode(Node):
                                       qdot_std=noise_qdot,
                                       seed=self.get_parameter('noise_seed').value)
 
+        self.total_steps = int(round(self.duration * 1e9 / STEP_NS)) if self.duration else 0
+        # the mode is chosen once: its stepper (exo_sim.stepping) and its graph-side driver
+        if self.mode == 'lockstep':
+            self._mode = _Lockstep(self, LockstepStepper(
+                self.expected, self.noise, total_steps=self.total_steps,
+                step_timeout=self.step_timeout, stall_limit=self.stall_limit))
+        else:
+            self._mode = _Realtime(self, RealtimeStepper(
+                self.expected, self.noise, command_timeout_ns=int(self.command_timeout * 1e9),
+                total_steps=self.total_steps))
+        self.stepper = self._mode.stepper
         self.plant = None
-        self.k = 0
-        self.covered_ns: Optional[int] = None
         self.first_chunk = None
-        self.commands: Dict[str, float] = {}
-        self.finished = False
-        self.waits = 0
-        self.wait_started = None
-        self.wait_reported = False
         self.lock = threading.Lock()
-        # realtime bookkeeping
-        self.latest: Dict[str, tuple] = {}
-        self.counters = {'steps': 0, 'overruns': 0, 'late_commands': 0,
-                         'max_jitter_us': 0.0, 'sum_jitter_us': 0.0, 'sum_jitter2_us': 0.0}
-        self.safe_off_steps = {j: 0 for j in ACTUATED_JOINTS}
-        self.missing_steps = {j: 0 for j in self.expected}
 
         self.clock_pub = self.create_publisher(Clock, contract.CLOCK_TOPIC, graph_qos.CLOCK_QOS)
         self.state_pub = self.create_publisher(JointState, contract.JOINT_STATES_TOPIC,
@@ -169,12 +175,15 @@ class SimNode(Node):
                                  graph_qos.REFERENCE_QOS)
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._watch = self.create_timer(0.02, self._watchdog, clock=steady)
-        self._thread: Optional[threading.Thread] = None
-        self._stop = threading.Event()
         self.started = False
         self.get_logger().info(
             f'{self.mode} simulator: expecting commands from {len(self.expected)} joint(s), '
             f'duration {self.duration:g} s; waiting for discovery and the first reference')
+
+    @property
+    def k(self) -> int:
+        """The current step (state k is the next or last one published)."""
+        return self.stepper.k
 
     # ------------------------------------------------------------------ start-up
     def _discovered(self) -> bool:
@@ -205,21 +214,28 @@ class SimNode(Node):
                               initial_positions=pos, initial_velocities=vel)
         self.started = True
         self.get_logger().info('discovery complete: simulation starts')
-        if self.mode == 'lockstep':
-            self._publish_state()
-            self.wait_started = time.monotonic()
-        else:
-            self._thread = threading.Thread(target=self._realtime_loop, name='sim_realtime',
-                                            daemon=True)
-            self._thread.start()
+        self._mode.start(self.plant)
 
     # ------------------------------------------------------------------ I/O
-    def _publish_state(self) -> None:
-        stamp = self.k * STEP_NS
-        st = self.plant.state()
-        q, qdot = self.noise.apply(st.q, st.qdot)
-        self.clock_pub.publish(clock_msg(stamp))
-        self.state_pub.publish(joint_state_msg(stamp, ALL_JOINTS, q, qdot, st.effort))
+    def publish_state(self) -> None:
+        """Publish state k (the stepper's observation: noise applied) on /clock and
+        /joint_states."""
+        obs = self.stepper.observe()
+        self.clock_pub.publish(clock_msg(obs.stamp_ns))
+        self.state_pub.publish(joint_state_msg(obs.stamp_ns, ALL_JOINTS, obs.q, obs.qdot,
+                                               obs.effort))
+
+    def publish_status(self, values: Dict[str, float], warn: bool) -> None:
+        """Publish the realtime counters on /sim/status (WARN when safe torque off)."""
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name='sim_node/realtime',
+                                  message='realtime loop counters', hardware_id='exo_sim')
+        if warn:
+            status.level = DiagnosticStatus.WARN
+            status.message = 'safe torque off on some joints'
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        arr = DiagnosticArray(status=[status])
+        arr.header.stamp = time_msg(self.k * STEP_NS)
+        self.status_pub.publish(arr)
 
     def _on_reference(self, msg: JointTrajectory) -> None:
         try:
@@ -230,192 +246,188 @@ class SimNode(Node):
         with self.lock:
             if self.first_chunk is None and chunk.start_ns == 0:
                 self.first_chunk = chunk
-            if self.covered_ns is None or chunk.end_ns > self.covered_ns:
-                self.covered_ns = chunk.end_ns
-        if self.mode == 'lockstep' and self.started:
-            self._try_advance()
+        self._mode.on_reference(chunk)
 
     def _on_command(self, msg: JointState) -> None:
         if len(msg.name) != 1 or len(msg.effort) != 1:
             self.get_logger().warning('ignoring an effort command without exactly one name '
                                       'and one effort')
             return
-        joint, effort = msg.name[0], msg.effort[0]
-        stamp = stamp_ns_of(msg.header.stamp)
-        if self.mode == 'realtime':
-            with self.lock:
-                if self.started and stamp < self.k * STEP_NS - STEP_NS:
-                    self.counters['late_commands'] += 1
-                prev = self.latest.get(joint)
-                if prev is None or stamp >= prev[1]:
-                    self.latest[joint] = (effort, stamp)
-            return
-        if not self.started or joint not in self.expected:
-            return
-        if stamp != self.k * STEP_NS:
-            self.get_logger().warning(f'{joint}: command for t={stamp / 1e9:.3f} s while '
-                                      f'waiting for t={self.k * STEP_NS / 1e9:.3f} s: ignored')
-            return
-        if not math.isfinite(effort):
-            self.get_logger().warning(f'{joint}: non-finite effort command: zero torque')
-            effort = 0.0
-        self.commands[joint] = effort
-        self._try_advance()
-
-    # ------------------------------------------------------------------ lockstep
-    def _try_advance(self) -> None:
-        if self.finished or len(self.commands) < len(self.expected):
-            return
-        next_stamp = (self.k + 1) * STEP_NS
-        last = self.total_steps and self.k + 1 >= self.total_steps
-        if not last and (self.covered_ns is None or self.covered_ns <= next_stamp):
-            return
-        taus = [self.commands.get(j, 0.0) for j in ACTUATED_JOINTS]
-        self.commands = {}
-        self.plant.step(taus)
-        self.k += 1
-        if self.wait_reported:
-            self.get_logger().info(f'step {self.k - 1} completed after a wait')
-        self.wait_started = time.monotonic()
-        self.wait_reported = False
-        if last:
-            self._finish()
-            return
-        self._publish_state()
+        self._mode.on_command(msg.name[0], stamp_ns_of(msg.header.stamp), msg.effort[0])
 
     def _watchdog(self) -> None:
         if not self.started:
             if self._discovered():
                 self._start()
             return
-        if self.mode != 'lockstep' or self.finished or self.wait_started is None:
-            return
-        waited = time.monotonic() - self.wait_started
-        if waited > self.step_timeout and not self.wait_reported:
-            self.waits += 1
-            self.wait_reported = True
-            missing = [j for j in self.expected if j not in self.commands]
-            why = f'commands missing from {", ".join(missing)}' if missing else \
-                'the reference does not cover the next step'
-            self.get_logger().warning(f'step {self.k} (t={self.k * STEP_NS / 1e9:.3f} s) has '
-                                      f'waited {waited:.1f} s: {why} (slow steps so far: '
-                                      f'{self.waits})')
-        if waited > self.stall_limit:
-            missing = [j for j in self.expected if j not in self.commands]
-            self.get_logger().error(f'lockstep stalled at step {self.k} for {waited:.1f} s '
-                                    f'(missing: {", ".join(missing) or "reference"}): stopping')
-            self.finished = True
-            self._exit.request(1)
+        self._mode.watchdog()
 
-    # ------------------------------------------------------------------ realtime
-    def _realtime_loop(self) -> None:
+    # ------------------------------------------------------------------ end
+    def finish(self) -> None:
+        """The run is complete: log it, let the mode add its last word, exit 0 after the
+        linger."""
+        self.get_logger().info(f'run complete: {self.k} steps ({self.k * STEP_NS / 1e9:.3f} s '
+                               f'of sim time)')
+        self._mode.on_finish()
+        if self.end_linger > 0:
+            deadline = time.monotonic() + self.end_linger
+            self._linger = self.create_timer(
+                0.02, lambda: time.monotonic() >= deadline and self.request_exit(0),
+                clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        else:
+            self.request_exit(0)
+
+    def request_exit(self, code: int) -> None:
+        """End the process with ``code`` (after the executor's current callback)."""
+        self._exit.request(code)
+
+    def status_values(self) -> Dict[str, float]:
+        """The realtime counters (also the /sim/status key-values); lockstep: none."""
+        return self._mode.status_values()
+
+    def report(self) -> None:
+        """Log the end-of-run counters (both modes)."""
+        self.get_logger().info(self._mode.summary())
+
+    def stop(self) -> None:
+        self._mode.stop()
+        if self.plant is not None:
+            self.plant.close()
+
+
+class _Lockstep:
+    """The lockstep mode's graph side: a step advances from the callbacks that complete it."""
+
+    def __init__(self, node: SimNode, stepper: LockstepStepper):
+        self.node = node
+        self.stepper = stepper
+        self.log = node.get_logger()
+
+    def start(self, plant) -> None:
+        self.stepper.start(plant, time.monotonic())
+        self.node.publish_state()
+
+    def on_reference(self, chunk) -> None:
+        self.stepper.cover(chunk.end_ns)
+        if self.stepper.started:
+            self._try_advance()
+
+    def on_command(self, joint: str, stamp: int, effort: float) -> None:
+        verdict = self.stepper.offer(joint, stamp, effort)
+        if verdict is Offer.IGNORED:
+            return
+        if verdict is Offer.WRONG_STEP:
+            self.log.warning(f'{joint}: command for t={stamp / 1e9:.3f} s while waiting for '
+                             f't={self.stepper.stamp_ns / 1e9:.3f} s: ignored')
+            return
+        if verdict is Offer.NON_FINITE:
+            self.log.warning(f'{joint}: non-finite effort command: zero torque')
+        self._try_advance()
+
+    def _try_advance(self) -> None:
+        done = self.stepper.advance(time.monotonic())
+        if done is None:
+            return
+        if done.after_wait:
+            self.log.info(f'step {done.step} completed after a wait')
+        if done.last:
+            self.node.finish()
+            return
+        self.node.publish_state()
+
+    def watchdog(self) -> None:
+        for event in self.stepper.check(time.monotonic()):
+            if isinstance(event, SlowStep):
+                why = f'commands missing from {", ".join(event.missing)}' if event.missing \
+                    else 'the reference does not cover the next step'
+                self.log.warning(f'step {event.step} (t={event.step * STEP_NS / 1e9:.3f} s) '
+                                 f'has waited {event.waited:.1f} s: {why} (slow steps so far: '
+                                 f'{event.slow_steps})')
+            elif isinstance(event, Stall):
+                self.log.error(f'lockstep stalled at step {event.step} for {event.waited:.1f} s '
+                               f'(missing: {", ".join(event.missing) or "reference"}): '
+                               'stopping')
+                self.node.request_exit(1)
+
+    def on_finish(self) -> None:
+        pass
+
+    def status_values(self) -> Dict[str, float]:
+        return {}
+
+    def summary(self) -> str:
+        return f'lockstep: {self.stepper.k} steps, {self.stepper.slow_steps} slow step(s)'
+
+    def stop(self) -> None:
+        pass
+
+
+class _Realtime:
+    """The realtime mode's graph side: a thread on the wall clock at 1 kHz."""
+
+    def __init__(self, node: SimNode, stepper: RealtimeStepper):
+        self.node = node
+        self.stepper = stepper
+        self._thread: Optional[threading.Thread] = None
+        self._stop = threading.Event()
+
+    def start(self, plant) -> None:
+        self._plant = plant
+        self._thread = threading.Thread(target=self._loop, name='sim_realtime', daemon=True)
+        self._thread.start()
+
+    def on_reference(self, chunk) -> None:
+        pass
+
+    def on_command(self, joint: str, stamp: int, effort: float) -> None:
+        self.stepper.command(joint, stamp, effort)
+
+    def watchdog(self) -> None:
+        pass
+
+    def _loop(self) -> None:
         try:
-            self._realtime_steps()
+            self._steps()
         except Exception:  # noqa: BLE001
-            if self.context.ok():
+            if self.node.context.ok():
                 raise
             # Ctrl-C shut the context down while this thread was publishing: a clean stop.
 
-    def _realtime_steps(self) -> None:
-        dt = STEP_NS / 1e9
-        timeout_ns = int(self.command_timeout * 1e9)
-        t0 = time.perf_counter()
-        last_status = t0
-        prev_start = None
-        while not self._stop.is_set() and self.context.ok():
-            deadline = t0 + self.k * dt
+    def _steps(self) -> None:
+        st = self.stepper
+        st.start(self._plant, time.perf_counter())
+        while not self._stop.is_set() and self.node.context.ok():
+            deadline = st.deadline()
             now = time.perf_counter()
             if deadline - now > 0.0005:
                 time.sleep(deadline - now - 0.0003)
             while time.perf_counter() < deadline:
                 pass
             start = time.perf_counter()
-            jitter = (start - deadline) * 1e6
-            c = self.counters
-            if prev_start is not None and start - prev_start > 2 * dt:
-                c['overruns'] += 1
-            prev_start = start
-            c['max_jitter_us'] = max(c['max_jitter_us'], jitter)
-            c['sum_jitter_us'] += jitter
-            c['sum_jitter2_us'] += jitter * jitter
-            stamp = self.k * STEP_NS
-            self._publish_state()
-            taus = []
-            with self.lock:
-                for j in ACTUATED_JOINTS:
-                    cmd = self.latest.get(j)
-                    if cmd is None or stamp - cmd[1] > timeout_ns or not math.isfinite(cmd[0]):
-                        taus.append(0.0)
-                        if j in self.missing_steps:
-                            self.safe_off_steps[j] += 1
-                    else:
-                        taus.append(cmd[0])
-            self.plant.step(taus)
-            self.k += 1
-            c['steps'] += 1
-            if start - last_status >= 1.0:
-                last_status = start
+            self.node.publish_state()
+            if st.step(start):
                 self._publish_status()
-            if self.total_steps and self.k >= self.total_steps:
-                self._finish()
+            if st.finished:
+                self.node.finish()
                 return
 
-    def status_values(self) -> Dict[str, float]:
-        """The realtime counters (also the /sim/status key-values)."""
-        c = self.counters
-        n = max(c['steps'], 1)
-        mean = c['sum_jitter_us'] / n
-        std = math.sqrt(max(c['sum_jitter2_us'] / n - mean * mean, 0.0))
-        out = {'steps': c['steps'], 'overruns': c['overruns'],
-               'late_commands': c['late_commands'], 'jitter_mean_us': round(mean, 1),
-               'jitter_std_us': round(std, 1), 'jitter_max_us': round(c['max_jitter_us'], 1),
-               'sim_time_s': self.k * STEP_NS / 1e9}
-        for j in self.expected:
-            out[f'safe_torque_off_steps/{j}'] = self.safe_off_steps[j]
-        return out
-
     def _publish_status(self) -> None:
-        values = self.status_values()
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name='sim_node/realtime',
-                                  message='realtime loop counters', hardware_id='exo_sim')
-        if any(v for k, v in values.items() if k.startswith('safe_torque_off')):
-            status.level = DiagnosticStatus.WARN
-            status.message = 'safe torque off on some joints'
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        arr = DiagnosticArray(status=[status])
-        arr.header.stamp = time_msg(self.k * STEP_NS)
-        self.status_pub.publish(arr)
+        self.node.publish_status(self.stepper.status_values(), self.stepper.safe_torque_off())
 
-    # ------------------------------------------------------------------ end
-    def _finish(self) -> None:
-        self.finished = True
-        self.get_logger().info(f'run complete: {self.k} steps ({self.k * STEP_NS / 1e9:.3f} s '
-                               f'of sim time)')
-        if self.mode == 'realtime':
-            self._publish_status()
-        if self.end_linger > 0:
-            deadline = time.monotonic() + self.end_linger
-            self._linger = self.create_timer(
-                0.02, lambda: time.monotonic() >= deadline and self._exit.request(0),
-                clock=RosClock(clock_type=ClockType.STEADY_TIME))
-        else:
-            self._exit.request(0)
+    def on_finish(self) -> None:
+        self._publish_status()
 
-    def report(self) -> None:
-        """Log the end-of-run counters (both modes)."""
-        if self.mode == 'realtime':
-            values = self.status_values()
-            self.get_logger().info('realtime counters: ' + ', '.join(
-                f'{k}={v}' for k, v in values.items()))
-        else:
-            self.get_logger().info(f'lockstep: {self.k} steps, {self.waits} slow step(s)')
+    def status_values(self) -> Dict[str, float]:
+        return self.stepper.status_values()
+
+    def summary(self) -> str:
+        return 'realtime counters: ' + ', '.join(
+            f'{k}={v}' for k, v in self.stepper.status_values().items())
 
     def stop(self) -> None:
         self._stop.set()
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=2.0)
-        if self.plant is not None:
-            self.plant.close()
 
 
 def build_nodes(args, exit_: ProcessExit):
