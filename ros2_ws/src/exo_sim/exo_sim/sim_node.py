@@ -111,7 +111,10 @@ class SimNode(Node):
         self.body_height = _float_param(self, 'body_height', 1.75, "wearer's height, m")
         self.declare_parameter('scenario', DEFAULT_SCENARIO, d(
             description="scenario (rehab | paper): the drives, unless actuator_config is set"))
-        self.scenario = load_scenario(self.get_parameter('scenario').value)
+        try:
+            self.scenario = load_scenario(self.get_parameter('scenario').value)
+        except ValueError as exc:
+            raise ValueError(f'parameter scenario: {exc}') from None
         self.declare_parameter('actuator_config', '', d(
             description="actuator/plant YAML (default: the scenario's)"))
         self.actuator_config = (self.get_parameter('actuator_config').value
