@@ -8,9 +8,9 @@ recording did not close: "try ``ros2 bag recover``") and the summary CRC must ma
 
 The messages of a chunk are taken out of the chunk record by
 :func:`exo_bag.records.chunk_messages` instead of the library's ``breakup_chunk`` /
-``iter_messages``: ``benchmarks/bench_bag.py`` measures the library at about 3x the time per
-message on the 8 s experiment bag, which ``report`` and ``replay`` read whole (see
-``benchmarks/README.md``). Decoding is ``rclpy.serialization``'s (:meth:`BagReader.decoded`).
+``iter_messages``: on the 8 s experiment bag, which ``report`` and ``replay`` read whole,
+``benchmarks/bench_bag.py`` measures the library's chunk decoding at 3x and its ``iter_messages``
+at 6x the time per message of this reader (``benchmarks/README.md``). Decoding is ``rclpy.serialization``'s (:meth:`BagReader.decoded`).
 
 Every error is a :class:`~exo_bag.errors.BagError` of one line naming the file.
 """

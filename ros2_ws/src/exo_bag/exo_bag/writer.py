@@ -2,7 +2,7 @@
 
 :class:`BagWriter` serves every writer of the project: the in-process experiment and the graph's
 ``recorder``. The MCAP records are written by this module itself (the ``mcap`` package's Python
-``Writer`` costs about 2.5x as much per message, see ``benchmarks/bench_bag.py``: too slow for the
+``Writer`` costs about 3x as much per message, see ``benchmarks/bench_bag.py``: too slow for the
 recorder's ~22 kHz of small messages); the files are read back and checked by the independent
 ``mcap``, ``mcap-ros2-support`` and ``rosbags`` readers in the tests.
 
