@@ -321,7 +321,9 @@ def test_changed_gain_is_detected_at_its_first_step(graph_bag, ros_domain_id):
 
 @pytest.mark.integration
 def test_another_controller_is_detected(graph_bag, ros_domain_id):
-    proc = _replay(graph_bag, '--joints', 'left_knee_fe', 'right_hip_fe')  # mfanftsmc
+    # the bag records mfc (its metadata names the law): replay another one
+    proc = _replay(graph_bag, '--controller', 'mfanftsmc', '--joints', 'left_knee_fe',
+                   'right_hip_fe')
     assert _finish(proc) == 1, proc.output
     match = _DIFF.match(_verdict(proc))
     assert match and match.group(3) in ('left_knee_fe', 'right_hip_fe'), _verdict(proc)
@@ -399,15 +401,14 @@ def _tagged_bag(path, custom):
 
 def test_law_and_scenario_come_from_the_bag_unless_given(tmp_path, capsys):
     tagged = _tagged_bag(tmp_path / 'tagged', {'scenario': 'paper', 'controller': 'mfc'})
-    law, scenario = replay.recorded_setup(tagged, None, None)
-    assert (law, scenario.name) == ('mfc', 'paper')
-    assert 'replaying mfc in the paper scenario' in capsys.readouterr().err
-    law, scenario = replay.recorded_setup(tagged, 'tde2', 'rehab')
+    law, scenario, note = replay.recorded_setup(tagged, None, None)
+    assert (law, scenario.name, note) == ('mfc', 'paper', '')
+    law, scenario, _ = replay.recorded_setup(tagged, 'tde2', 'rehab')
     assert (law, scenario.name) == ('tde2', 'rehab')
     plain = _tagged_bag(tmp_path / 'plain', {})
-    law, scenario = replay.recorded_setup(plain, None, None)
+    law, scenario, note = replay.recorded_setup(plain, None, None)
     assert (law, scenario.name) == ('mfanftsmc', 'rehab')
-    assert '(the bag does not name one)' in capsys.readouterr().err
+    assert note == ' (the bag does not name one)'
     alien = _tagged_bag(tmp_path / 'alien', {'controller': 'pid', 'scenario': 'moon'})
     with pytest.raises(replay.ReplayError, match="law 'pid', which is not installed"):
         replay.recorded_setup(alien, None, None)

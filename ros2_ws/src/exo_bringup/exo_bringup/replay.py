@@ -801,7 +801,8 @@ def parse_args(argv: Sequence[str]):
 
 
 def recorded_setup(path, controller: Optional[str], scenario: Optional[str]):
-    """``(law, Scenario)`` of a replay: the options, else the bag's metadata, else defaults."""
+    """``(law, Scenario, note)`` of a replay: the options, else the bag's metadata, else the
+    defaults; ``note`` says when the bag named no scenario."""
     from exo_bag import BagError, open_bag
     from exo_control.laws import controller_names
     from exo_description.scenario import DEFAULT_SCENARIO, ScenarioError, load_scenario
@@ -820,10 +821,8 @@ def recorded_setup(path, controller: Optional[str], scenario: Optional[str]):
         resolved = load_scenario(name)
     except ScenarioError as exc:
         raise ReplayError(f'--scenario: {exc}' if scenario else f'{path}: {exc}') from None
-    print(f'{PROG}: replaying {controller} in the {resolved.name} scenario'
-          + ('' if scenario or 'scenario' in custom else ' (the bag does not name one)'),
-          file=sys.stderr, flush=True)
-    return controller, resolved
+    note = '' if scenario or 'scenario' in custom else ' (the bag does not name one)'
+    return controller, resolved, note
 
 
 def run(ns, ros_args: Sequence[str]) -> int:
@@ -833,9 +832,11 @@ def run(ns, ros_args: Sequence[str]) -> int:
     from exo_bag.recorder import StopRequest
     from exo_graph.runtime import make_executor
 
-    controller, scenario = recorded_setup(ns.bag, ns.controller, ns.scenario)
+    controller, scenario, note = recorded_setup(ns.bag, ns.controller, ns.scenario)
     recording = load_recording(ns.bag, joints=ns.joints, controller=controller,
                                switch_at=ns.switch_at, gait_config=scenario.gait_path)
+    print(f'{PROG}: replaying {controller} in the {scenario.name} scenario{note}',
+          file=sys.stderr, flush=True)
     cmd = controller_command(controller, recording.joints, ros_args, scenario=scenario.name)
     stop = StopRequest()
     stop.install()
