@@ -37,6 +37,7 @@ import time
 from dataclasses import dataclass, field
 from functools import reduce
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
@@ -485,12 +486,31 @@ def read_run(path: str, label: str, *, quiet: bool = False, switch_at: Optional[
 
 
 def _read(bag, path, label, quiet, switch_at, transient) -> Run:
-    from rclpy.serialization import deserialize_message
+    """Read one opened bag: select the topics, check them, collect, align, find the switch."""
     from exo_control.messages import CONTROLLER_STATE_LABEL
-    fields_ = _field_names()
-    width = len(fields_)
-    topics = bag.topics
+    width = len(_field_names())
     notes: List[str] = []
+    sel = _select_topics(bag, path, notes)
+    decode = _Decoder(bag, path)
+    _check_first_messages(bag, path, sel, decode, CONTROLLER_STATE_LABEL, width)
+    wall0 = time.perf_counter()
+    raw = _collect(bag, path, sel, decode, CONTROLLER_STATE_LABEL, width, quiet, notes)
+    common, records, dropped, dt, timing = _time_axis(path, sel, raw)
+    switch, switch_note = _switch_of(sel, raw, common, notes, switch_at, transient)
+    if not quiet:
+        print(f'{PROG}: {label}: {common.size} samples of {dt * 1e3:.3g} ms, '
+              f'{common[0] / 1e9:.3f}-{common[-1] / 1e9:.3f} s, read in '
+              f'{time.perf_counter() - wall0:.1f} s', file=sys.stderr, flush=True)
+    return Run(label=label, path=path, stamps=common, records=records, dt=dt,
+               messages=bag.message_count,
+               switch=switch, switch_note=switch_note, missing_topics=sel.missing,
+               dropped={j: d for j, d in dropped.items() if d}, timing=timing, notes=notes,
+               custom_data=dict(bag.custom_data))
+
+
+def _select_topics(bag, path, notes: List[str]) -> SimpleNamespace:
+    """The topics to read: controller_state (required), effort_command, mode and clock."""
+    topics = bag.topics
     js = topics.get(JOINT_STATES_TOPIC)
     if js is None or js.count == 0:
         raise ReportError(f'{path}: no /joint_states messages: not a bag of this exoskeleton')
@@ -534,69 +554,78 @@ def _read(bag, path, label, quiet, switch_at, transient) -> Run:
         wanted.append(MODE_TOPIC)
         if CLOCK_TOPIC in optional:
             wanted.append(CLOCK_TOPIC)
+    return SimpleNamespace(cs_topic=cs_topic, cmd_topic=cmd_topic, missing=missing,
+                           has_mode=has_mode, wanted=wanted,
+                           counts={t: topics[t].count for t in wanted})
 
-    classes = {}
 
-    def decode(m):
-        cls = classes.get(m.type)
+class _Decoder:
+    """Deserialise a bag message with its type's class (cached); one-line error on bad CDR."""
+
+    def __init__(self, bag, path):
+        from rclpy.serialization import deserialize_message
+        self._bag, self._path, self._deserialize = bag, path, deserialize_message
+        self._classes = {}
+
+    def __call__(self, m):
+        cls = self._classes.get(m.type)
         if cls is None:
-            cls = classes[m.type] = bag.message_class(m.type)
+            cls = self._classes[m.type] = self._bag.message_class(m.type)
         try:
-            return deserialize_message(m.data, cls)
+            return self._deserialize(m.data, cls)
         except Exception as exc:  # rclpy raises several types for bad CDR
-            raise ReportError(f'{path}: {m.topic}: cannot decode the message logged at '
+            raise ReportError(f'{self._path}: {m.topic}: cannot decode the message logged at '
                               f'{m.log_time_ns} ns ({type(exc).__name__})') from None
 
-    # Robot and layout checks on the first messages, before the long read.
+
+def _check_first_messages(bag, path, sel, decode, label: str, width: int) -> None:
+    """Robot and layout checks on the first messages, before the long read."""
     seen_js = seen_cs = False
-    for m in bag.messages([JOINT_STATES_TOPIC, *cs_topic]):
+    for m in bag.messages([JOINT_STATES_TOPIC, *sel.cs_topic]):
         if m.topic == JOINT_STATES_TOPIC and not seen_js:
             _check_names(path, tuple(decode(m).name))
             seen_js = True
-        elif m.topic in cs_topic and not seen_cs:
-            _check_layout(path, m.topic, decode(m), CONTROLLER_STATE_LABEL, width)
+        elif m.topic in sel.cs_topic and not seen_cs:
+            _check_layout(path, m.topic, decode(m), label, width)
             seen_cs = True
         if seen_js and seen_cs:
             break
 
-    counts = {t: topics[t].count for t in wanted}
-    total = sum(counts.values())
-    progress = _Progress(path, total, quiet)
-    js_log = np.empty(counts[JOINT_STATES_TOPIC], dtype=np.int64)
-    js_stamp = np.empty_like(js_log)
-    cs_rows = {t: np.empty((counts[t], width)) for t in cs_topic}
-    cs_log = {t: np.empty(counts[t], dtype=np.int64) for t in cs_topic}
-    cs_pub = {t: np.empty(counts[t], dtype=np.int64) for t in cs_topic}
-    cmd_pub = {t: np.empty(counts[t], dtype=np.int64) for t in cmd_topic}
-    cmd_stamp = {t: np.empty(counts[t], dtype=np.int64) for t in cmd_topic}
-    fill = dict.fromkeys(wanted, 0)
-    modes: List[Tuple[int, str]] = []
-    clock_log: List[int] = []
-    clock_stamp: List[int] = []
+
+def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
+             notes: List[str]) -> SimpleNamespace:
+    """Every wanted message into arrays (rows, log/publish times, stamps, modes, clock)."""
+    counts = sel.counts
+    progress = _Progress(path, sum(counts.values()), quiet)
+    raw = SimpleNamespace(
+        js_log=np.empty(counts[JOINT_STATES_TOPIC], dtype=np.int64),
+        js_stamp=np.empty(counts[JOINT_STATES_TOPIC], dtype=np.int64),
+        cs_rows={t: np.empty((counts[t], width)) for t in sel.cs_topic},
+        cs_log={t: np.empty(counts[t], dtype=np.int64) for t in sel.cs_topic},
+        cs_pub={t: np.empty(counts[t], dtype=np.int64) for t in sel.cs_topic},
+        cmd_pub={t: np.empty(counts[t], dtype=np.int64) for t in sel.cmd_topic},
+        cmd_stamp={t: np.empty(counts[t], dtype=np.int64) for t in sel.cmd_topic},
+        fill=dict.fromkeys(sel.wanted, 0), modes=[], clock_log=[], clock_stamp=[])
     names = None
     n = 0
     progress(0)
-    wall0 = time.perf_counter()
-    for m in bag.messages(wanted):
+    for m in bag.messages(sel.wanted):
         topic = m.topic
-        k = fill[topic]
-        if topic in cs_topic:
+        k = raw.fill[topic]
+        if topic in sel.cs_topic:
             msg = decode(m)
             dims = msg.layout.dim
-            if len(dims) == 0 or dims[0].label != CONTROLLER_STATE_LABEL \
-                    or len(msg.data) != width:
-                _check_layout(path, topic, msg, CONTROLLER_STATE_LABEL, width)
-            if k >= len(cs_log[topic]):
-                raise ReportError(f'{path}: {topic}: more messages than the bag summary counts')
-            cs_rows[topic][k] = msg.data
-            cs_log[topic][k] = m.log_time_ns
-            cs_pub[topic][k] = m.publish_time_ns
-        elif topic in cmd_topic:
+            if len(dims) == 0 or dims[0].label != label or len(msg.data) != width:
+                _check_layout(path, topic, msg, label, width)
+            _check_room(path, topic, k, raw.cs_log[topic])
+            raw.cs_rows[topic][k] = msg.data
+            raw.cs_log[topic][k] = m.log_time_ns
+            raw.cs_pub[topic][k] = m.publish_time_ns
+        elif topic in sel.cmd_topic:
             msg = decode(m)
-            if k >= len(cmd_pub[topic]):
-                raise ReportError(f'{path}: {topic}: more messages than the bag summary counts')
-            cmd_pub[topic][k] = m.publish_time_ns
-            cmd_stamp[topic][k] = _stamp_ns(msg.header.stamp)
+            _check_room(path, topic, k, raw.cmd_pub[topic])
+            raw.cmd_pub[topic][k] = m.publish_time_ns
+            raw.cmd_stamp[topic][k] = _stamp_ns(msg.header.stamp)
         elif topic == JOINT_STATES_TOPIC:
             msg = decode(m)
             got = tuple(msg.name)
@@ -605,39 +634,48 @@ def _read(bag, path, label, quiet, switch_at, transient) -> Run:
                 if names is not None:
                     notes.append('/joint_states changes its joint order during the bag')
                 names = got
-            if k >= len(js_log):
-                raise ReportError(f'{path}: /joint_states: more messages than the bag summary '
-                                  f'counts')
-            js_log[k] = m.log_time_ns
-            js_stamp[k] = _stamp_ns(msg.header.stamp)
+            _check_room(path, topic, k, raw.js_log)
+            raw.js_log[k] = m.log_time_ns
+            raw.js_stamp[k] = _stamp_ns(msg.header.stamp)
         elif topic == MODE_TOPIC:
-            modes.append((m.log_time_ns, decode(m).data.strip().lower()))
+            raw.modes.append((m.log_time_ns, decode(m).data.strip().lower()))
         elif topic == CLOCK_TOPIC:
-            clock_log.append(m.log_time_ns)
-            clock_stamp.append(_stamp_ns(decode(m).clock))
-        fill[topic] = k + 1
+            raw.clock_log.append(m.log_time_ns)
+            raw.clock_stamp.append(_stamp_ns(decode(m).clock))
+        raw.fill[topic] = k + 1
         n += 1
         if n >= progress.next:
             progress(n)
     progress(n)
-    js_log, js_stamp = js_log[:fill[JOINT_STATES_TOPIC]], js_stamp[:fill[JOINT_STATES_TOPIC]]
+    k = raw.fill[JOINT_STATES_TOPIC]
+    raw.js_log, raw.js_stamp = raw.js_log[:k], raw.js_stamp[:k]
+    return raw
 
+
+def _check_room(path, topic: str, k: int, array) -> None:
+    if k >= len(array):
+        raise ReportError(f'{path}: {topic}: more messages than the bag summary counts')
+
+
+def _time_axis(path, sel, raw):
+    """``(common stamps, records, dropped, dt, timing)``: the rows on one sim-time axis."""
     stamps, rows = {}, {}
     paired, by_log = [], []
-    for topic, joint in cs_topic.items():
-        k = fill[topic]
+    for topic, joint in sel.cs_topic.items():
+        k = raw.fill[topic]
         st = None
         cmd = effort_command_topic(joint)
-        if cmd in cmd_topic:
-            kc = fill[cmd]
-            st = pair_stamps(cs_pub[topic][:k], cmd_pub[cmd][:kc], cmd_stamp[cmd][:kc])
+        if cmd in sel.cmd_topic:
+            kc = raw.fill[cmd]
+            st = pair_stamps(raw.cs_pub[topic][:k], raw.cmd_pub[cmd][:kc],
+                             raw.cmd_stamp[cmd][:kc])
         if st is None:
-            st = stamps_from_log(cs_log[topic][:k], js_log, js_stamp)
+            st = stamps_from_log(raw.cs_log[topic][:k], raw.js_log, raw.js_stamp)
             by_log.append(joint)
         else:
             paired.append(joint)
         stamps[joint] = st
-        rows[joint] = cs_rows[topic][:k]
+        rows[joint] = raw.cs_rows[topic][:k]
     if by_log:
         timing = ('log time mapped to the latest /joint_states stamp for '
                   + ', '.join(by_log))
@@ -650,33 +688,29 @@ def _read(bag, path, label, quiet, switch_at, transient) -> Run:
         raise ReportError(f'{path}: fewer than 2 samples common to the controller_state topics '
                           f'of {", ".join(stamps)}: no metrics can be computed')
     dt = float(np.median(np.diff(common))) / 1e9
+    return common, records, dropped, dt, timing
 
-    if has_mode:
-        mode_log = np.array([t for t, _ in modes], dtype=np.int64)
-        if clock_log:
-            mode_ns = stamps_from_log(mode_log, clock_log, clock_stamp)
+
+def _switch_of(sel, raw, common, notes: List[str], switch_at, transient):
+    """``(Switch or None, note)`` from ``/gait/mode`` (mapped to sim time), else the option."""
+    if sel.has_mode:
+        mode_log = np.array([t for t, _ in raw.modes], dtype=np.int64)
+        if raw.clock_log:
+            mode_ns = stamps_from_log(mode_log, raw.clock_log, raw.clock_stamp)
         else:
-            mode_ns = stamps_from_log(mode_log, js_log, js_stamp)
+            mode_ns = stamps_from_log(mode_log, raw.js_log, raw.js_stamp)
             notes.append('no /clock: /gait/mode mapped to sim time through /joint_states')
         mode_ns = np.where(mode_ns < 0, common[0], mode_ns)
-        unknown = sorted({m for _, m in modes if m not in MODES})
+        unknown = sorted({m for _, m in raw.modes if m not in MODES})
         if unknown:
             notes.append(f'/gait/mode values {unknown} ignored (known: {", ".join(MODES)})')
-        switch, switch_note = switch_from_modes(mode_ns / 1e9, [m for _, m in modes])
+        switch, switch_note = switch_from_modes(mode_ns / 1e9, [m for _, m in raw.modes])
     else:
         switch, switch_note = None, _SWITCH_UNKNOWN
     if switch is None and switch_at is not None:
         switch = Switch(float(switch_at), transient, 'command line')
         switch_note = f'Ts = {switch_at:g} s from --switch-at ({switch_note})'
-    if not quiet:
-        print(f'{PROG}: {label}: {common.size} samples of {dt * 1e3:.3g} ms, '
-              f'{common[0] / 1e9:.3f}-{common[-1] / 1e9:.3f} s, read in '
-              f'{time.perf_counter() - wall0:.1f} s', file=sys.stderr, flush=True)
-    return Run(label=label, path=path, stamps=common, records=records, dt=dt,
-               messages=bag.message_count,
-               switch=switch, switch_note=switch_note, missing_topics=missing,
-               dropped={j: d for j, d in dropped.items() if d}, timing=timing, notes=notes,
-               custom_data=dict(bag.custom_data))
+    return switch, switch_note
 
 
 # ----------------------------------------------------------------------------------------------
