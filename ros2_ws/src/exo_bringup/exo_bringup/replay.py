@@ -57,7 +57,6 @@ import struct
 import subprocess
 import sys
 import threading
-import time
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence, Tuple
@@ -65,8 +64,6 @@ from typing import Dict, List, Optional, Sequence, Tuple
 from exo_description.model import ACTUATED_JOINTS
 
 PROG = 'replay'
-#: The controller layer's node names are this prefix + the joint name.
-NODE_PREFIX = 'mfanftsmc_'
 #: Reference chunks are published this far ahead of the replayed stamp (the gait node's
 #: default look-ahead: 3 chunks of 20 steps).
 LOOKAHEAD_NS = 60_000_000
@@ -184,12 +181,7 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
     ReplayError
         One line naming the bag (or option) and the problem.
     """
-    from rclpy.serialization import deserialize_message
-    from sensor_msgs.msg import JointState
     from exo_bag import BagError, open_bag
-    from exo_control.laws import CONTROLLERS
-    from exo_graph import contract
-    from exo_graph import qos as graph_qos
 
     path = os.fspath(path)
     try:
@@ -204,101 +196,13 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
             except ScenarioError as exc:
                 raise ReplayError(f'{path}: {exc}') from None
         topics = reader.topics
-        _check_type(path, topics, contract.JOINT_STATES_TOPIC, contract.JOINT_STATES_TYPE)
-        _check_type(path, topics, contract.REFERENCE_TOPIC, contract.REFERENCE_TYPE)
-        if not topics.get(contract.JOINT_STATES_TOPIC, None) or \
-                not topics[contract.JOINT_STATES_TOPIC].count:
-            raise ReplayError(f'{path}: no /joint_states messages (not a recording of the exo '
-                              'graph)')
-        available = [j for j in ACTUATED_JOINTS
-                     if topics.get(contract.effort_command_topic(j)) is not None
-                     and topics[contract.effort_command_topic(j)].count]
-        if joints:
-            missing = [j for j in joints if j not in available]
-            if missing:
-                raise ReplayError(f'{path}: no recorded {contract.effort_command_topic(missing[0])}'
-                                  f' (joints with effort commands: '
-                                  f'{", ".join(available) or "none"})')
-            selected = [j for j in ACTUATED_JOINTS if j in joints]
-        else:
-            selected = available
-        if not selected:
-            raise ReplayError(f'{path}: no /<joint>/effort_command messages (not a recording '
-                              'of the controller layer)')
-        for j in selected:
-            _check_type(path, topics, contract.effort_command_topic(j), contract.EFFORT_COMMAND_TYPE)
-            _check_type(path, topics, contract.controller_state_topic(j), contract.CONTROLLER_STATE_TYPE)
-        has_reference = bool(topics.get(contract.REFERENCE_TOPIC)) and \
-            topics[contract.REFERENCE_TOPIC].count > 0
-        if has_reference and switch_at is not None:
-            raise ReplayError(f'--switch-at: {path} records /gait/reference, which is replayed '
-                              'as recorded (leave --switch-at out)')
-        mode = 'recorded' if has_reference else (
-            'regenerated' if switch_at is not None else 'controller_state')
-        # a reference rebuilt from controller_state lacks qddot_d: exact only for a law that
-        # declares it never reads it
-        if mode == 'controller_state' and CONTROLLERS[controller].uses_qddot_d:
-            raise ReplayError(f'--controller {controller}: {path} has no /gait/reference and '
-                              f'its controller_state does not record qddot_d, which {controller}'
-                              ' uses; give --switch-at S to regenerate the reference with '
-                              'exo_gait')
-        state_topics = {contract.controller_state_topic(j): j for j in selected}
-        cmd_topics = {contract.effort_command_topic(j): j for j in selected}
-        wanted = [contract.JOINT_STATES_TOPIC, *cmd_topics]
-        if has_reference:
-            wanted.append(contract.REFERENCE_TOPIC)
-        if mode != 'recorded':
-            wanted += [t for t in state_topics if t in topics]
-        steps: List[Tuple[int, bytes]] = []
-        efforts: Dict[str, Dict[int, float]] = {j: {} for j in selected}
-        ctrl_rows: Dict[str, List[bytes]] = {j: [] for j in selected}
-        cmd_order: Dict[str, List[int]] = {j: [] for j in selected}
-        raw_chunks: List[bytes] = []
-        try:
-            for message in reader.messages(topics=wanted):
-                topic = message.topic
-                if topic == contract.JOINT_STATES_TOPIC:
-                    msg = deserialize_message(message.data, JointState)
-                    steps.append((_stamp_of(msg.header), message.data))
-                elif topic in cmd_topics:
-                    joint = cmd_topics[topic]
-                    msg = deserialize_message(message.data, JointState)
-                    if list(msg.name) != [joint] or len(msg.effort) != 1:
-                        raise ReplayError(f'{path}: a {topic} message does not hold exactly '
-                                          f'one effort for {joint}')
-                    stamp = _stamp_of(msg.header)
-                    efforts[joint].setdefault(stamp, msg.effort[0])
-                    cmd_order[joint].append(stamp)
-                elif topic == contract.REFERENCE_TOPIC:
-                    raw_chunks.append(message.data)
-                else:
-                    ctrl_rows[state_topics[topic]].append(message.data)
-        except BagError as err:
-            raise ReplayError(str(err)) from None
-        except ReplayError:
-            raise
-        except Exception as err:  # noqa: BLE001 - undecodable CDR
-            raise ReplayError(f'{path}: a recorded message cannot be decoded ({err})') from None
+        selected = _select_joints(path, topics, joints)
+        mode, has_reference = _reference_mode(path, topics, switch_at, controller)
+        steps, efforts, ctrl_rows, cmd_order, raw_chunks = _read_messages(
+            reader, path, topics, selected, mode, has_reference)
 
-    stamps = [s for s, _ in steps]
-    for i in range(1, len(stamps)):
-        if stamps[i] <= stamps[i - 1]:
-            raise ReplayError(f'{path}: /joint_states stamps are not increasing at message {i} '
-                              f'(t = {_fmt_t(stamps[i - 1])} then {_fmt_t(stamps[i])})')
-    # the steps: the longest prefix of /joint_states answered by every selected joint
-    n = 0
-    while n < len(stamps) and all(stamps[n] in efforts[j] for j in selected):
-        n += 1
-    if n == 0:
-        unanswered = [j for j in selected if stamps[0] not in efforts[j]]
-        raise ReplayError(f'{path}: the first /joint_states (t = {_fmt_t(stamps[0])}) has no '
-                          f'recorded effort command from {", ".join(unanswered)}')
-    notes = []
-    if n < len(stamps):
-        unanswered = [j for j in selected if stamps[n] not in efforts[j]]
-        notes.append(f'replaying {n} of {len(stamps)} recorded /joint_states: from t = '
-                     f'{_fmt_t(stamps[n])} on, no recorded command of {", ".join(unanswered)}')
-    stamps = stamps[:n]
+    n, notes = _answered_prefix(path, steps, efforts, selected)
+    stamps = [s for s, _ in steps[:n]]
     recording = Recording(path, stamps, [data for _, data in steps[:n]],
                           {j: [efforts[j][s] for s in stamps] for j in selected}, [], mode,
                           notes)
@@ -314,6 +218,128 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
                                                    gait_config)
     _check_coverage(path, recording)
     return recording
+
+
+def _select_joints(path, topics, joints) -> List[str]:
+    """The joints to replay (canonical order): those asked for, else all with commands."""
+    from exo_graph import contract
+    _check_type(path, topics, contract.JOINT_STATES_TOPIC, contract.JOINT_STATES_TYPE)
+    _check_type(path, topics, contract.REFERENCE_TOPIC, contract.REFERENCE_TYPE)
+    if not topics.get(contract.JOINT_STATES_TOPIC, None) or \
+            not topics[contract.JOINT_STATES_TOPIC].count:
+        raise ReplayError(f'{path}: no /joint_states messages (not a recording of the exo '
+                          'graph)')
+    available = [j for j in ACTUATED_JOINTS
+                 if topics.get(contract.effort_command_topic(j)) is not None
+                 and topics[contract.effort_command_topic(j)].count]
+    if joints:
+        missing = [j for j in joints if j not in available]
+        if missing:
+            raise ReplayError(f'{path}: no recorded {contract.effort_command_topic(missing[0])}'
+                              f' (joints with effort commands: '
+                              f'{", ".join(available) or "none"})')
+        selected = [j for j in ACTUATED_JOINTS if j in joints]
+    else:
+        selected = available
+    if not selected:
+        raise ReplayError(f'{path}: no /<joint>/effort_command messages (not a recording '
+                          'of the controller layer)')
+    for j in selected:
+        _check_type(path, topics, contract.effort_command_topic(j),
+                    contract.EFFORT_COMMAND_TYPE)
+        _check_type(path, topics, contract.controller_state_topic(j),
+                    contract.CONTROLLER_STATE_TYPE)
+    return selected
+
+
+def _reference_mode(path, topics, switch_at, controller) -> Tuple[str, bool]:
+    """``(mode, has_reference)``: the reference ``recorded``, ``regenerated`` or rebuilt from
+    ``controller_state``."""
+    from exo_control.laws import CONTROLLERS
+    from exo_graph import contract
+    has_reference = bool(topics.get(contract.REFERENCE_TOPIC)) and \
+        topics[contract.REFERENCE_TOPIC].count > 0
+    if has_reference and switch_at is not None:
+        raise ReplayError(f'--switch-at: {path} records /gait/reference, which is replayed '
+                          'as recorded (leave --switch-at out)')
+    mode = 'recorded' if has_reference else (
+        'regenerated' if switch_at is not None else 'controller_state')
+    # a reference rebuilt from controller_state lacks qddot_d: exact only for a law that
+    # declares it never reads it
+    if mode == 'controller_state' and CONTROLLERS[controller].uses_qddot_d:
+        raise ReplayError(f'--controller {controller}: {path} has no /gait/reference and '
+                          f'its controller_state does not record qddot_d, which {controller}'
+                          ' uses; give --switch-at S to regenerate the reference with '
+                          'exo_gait')
+    return mode, has_reference
+
+
+def _read_messages(reader, path, topics, selected, mode, has_reference):
+    """``(steps, efforts, controller_state rows, command order, reference chunks)``."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+    from exo_bag import BagError
+    from exo_graph import contract
+    state_topics = {contract.controller_state_topic(j): j for j in selected}
+    cmd_topics = {contract.effort_command_topic(j): j for j in selected}
+    wanted = [contract.JOINT_STATES_TOPIC, *cmd_topics]
+    if has_reference:
+        wanted.append(contract.REFERENCE_TOPIC)
+    if mode != 'recorded':
+        wanted += [t for t in state_topics if t in topics]
+    steps: List[Tuple[int, bytes]] = []
+    efforts: Dict[str, Dict[int, float]] = {j: {} for j in selected}
+    ctrl_rows: Dict[str, List[bytes]] = {j: [] for j in selected}
+    cmd_order: Dict[str, List[int]] = {j: [] for j in selected}
+    raw_chunks: List[bytes] = []
+    try:
+        for message in reader.messages(topics=wanted):
+            topic = message.topic
+            if topic == contract.JOINT_STATES_TOPIC:
+                msg = deserialize_message(message.data, JointState)
+                steps.append((_stamp_of(msg.header), message.data))
+            elif topic in cmd_topics:
+                joint = cmd_topics[topic]
+                msg = deserialize_message(message.data, JointState)
+                if list(msg.name) != [joint] or len(msg.effort) != 1:
+                    raise ReplayError(f'{path}: a {topic} message does not hold exactly '
+                                      f'one effort for {joint}')
+                stamp = _stamp_of(msg.header)
+                efforts[joint].setdefault(stamp, msg.effort[0])
+                cmd_order[joint].append(stamp)
+            elif topic == contract.REFERENCE_TOPIC:
+                raw_chunks.append(message.data)
+            else:
+                ctrl_rows[state_topics[topic]].append(message.data)
+    except BagError as err:
+        raise ReplayError(str(err)) from None
+    except ReplayError:
+        raise
+    except Exception as err:  # noqa: BLE001 - undecodable CDR
+        raise ReplayError(f'{path}: a recorded message cannot be decoded ({err})') from None
+    return steps, efforts, ctrl_rows, cmd_order, raw_chunks
+
+
+def _answered_prefix(path, steps, efforts, selected) -> Tuple[int, List[str]]:
+    """``(n, notes)``: the longest prefix of /joint_states answered by every selected joint."""
+    stamps = [s for s, _ in steps]
+    for i in range(1, len(stamps)):
+        if stamps[i] <= stamps[i - 1]:
+            raise ReplayError(f'{path}: /joint_states stamps are not increasing at message {i} '
+                              f'(t = {_fmt_t(stamps[i - 1])} then {_fmt_t(stamps[i])})')
+    n = 0
+    while n < len(stamps) and all(stamps[n] in efforts[j] for j in selected):
+        n += 1
+    if n == 0:
+        unanswered = [j for j in selected if stamps[0] not in efforts[j]]
+        raise ReplayError(f'{path}: the first /joint_states (t = {_fmt_t(stamps[0])}) has no '
+                          f'recorded effort command from {", ".join(unanswered)}')
+    notes = []
+    if n < len(stamps):
+        unanswered = [j for j in selected if stamps[n] not in efforts[j]]
+        notes.append(f'replaying {n} of {len(stamps)} recorded /joint_states: from t = '
+                     f'{_fmt_t(stamps[n])} on, no recorded command of {", ".join(unanswered)}')
+    return n, notes
 
 
 def _recorded_chunks(path: str, raw_chunks: List[bytes]) -> List[Tuple[int, int, object]]:
@@ -341,7 +367,6 @@ def _reference_rows(path, joints, stamps, cmd_order, ctrl_rows, *, required: boo
     from std_msgs.msg import Float64MultiArray
     from exo_control.laws import FIELDS
     from exo_graph import contract
-    from exo_graph import qos as graph_qos
     rows = {}
     for joint in joints:
         raw = ctrl_rows[joint]
@@ -533,188 +558,6 @@ class Outcome:
     verdict: bool = False
 
 
-def _node_class():
-    from rclpy.clock import Clock as RosClock, ClockType
-    from rclpy.node import Node
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
-    from trajectory_msgs.msg import JointTrajectory
-    from exo_graph import contract
-    from exo_graph import qos as graph_qos
-    from exo_graph.stamps import stamp_ns_of, time_msg
-
-    class ReplayNode(Node):
-        """Publishes the recorded steps one at a time and checks the controllers' answers."""
-
-        def __init__(self, recording: Recording, controllers: ControllerProcess, *,
-                     tolerance: float, timeout_s: float, startup_timeout_s: float,
-                     progress_s: float):
-            super().__init__('replay')
-            self.rec = recording
-            self.controllers = controllers
-            self.tolerance = tolerance
-            self.timeout_s = timeout_s
-            self.startup_timeout_s = startup_timeout_s
-            self.progress_s = progress_s
-            self.joints = recording.joints
-            self.outcome: Optional[Outcome] = None
-            self.k = -1  # step being answered (-1: not started)
-            self.answers: Dict[str, float] = {}
-            self.next_chunk = 0
-            self.max_diff = 0.0
-            self.ignored = 0
-            self.wall0 = None
-            self.step_started = None
-            self.created = time.monotonic()
-            self.next_progress = None
-            #: Returns True once a stop (SIGINT/SIGTERM) was requested.
-            self.stopping = lambda: False
-            self.clock_pub = self.create_publisher(Clock, contract.CLOCK_TOPIC, graph_qos.CLOCK_QOS)
-            self.state_pub = self.create_publisher(JointState, contract.JOINT_STATES_TOPIC,
-                                                   graph_qos.JOINT_STATES_QOS)
-            self.ref_pub = self.create_publisher(JointTrajectory, contract.REFERENCE_TOPIC,
-                                                 graph_qos.REFERENCE_QOS)
-            self.cmd_subs = {}
-            for joint in self.joints:
-                self.cmd_subs[joint] = self.create_subscription(
-                    JointState, contract.effort_command_topic(joint),
-                    lambda msg, joint=joint: self._on_command(joint, msg),
-                    graph_qos.EFFORT_COMMAND_QOS)
-            self._clock_msg = Clock()
-            steady = RosClock(clock_type=ClockType.STEADY_TIME)
-            self._watch = self.create_timer(WATCHDOG_PERIOD_S, self._watchdog, clock=steady)
-            self.get_logger().info(
-                f'replaying {len(recording.stamps)} steps of {recording.path} for '
-                f'{len(self.joints)} joint(s); reference: {recording.reference}; waiting for '
-                'the controllers')
-            for note in recording.notes:
-                self.get_logger().warning(note)
-
-        # -------------------------------------------------------------- start-up
-        def _not_ready(self) -> List[str]:
-            """Joints whose controller node is not discovered yet."""
-            state_subs = {i.node_name for i in
-                          self.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)}
-            ref_subs = {i.node_name for i in
-                        self.get_subscriptions_info_by_topic(contract.REFERENCE_TOPIC)}
-            missing = [j for j in self.joints
-                       if NODE_PREFIX + j not in state_subs or NODE_PREFIX + j not in ref_subs
-                       or self.cmd_subs[j].get_publisher_count() < 1]
-            if not missing and (self.state_pub.get_subscription_count() < len(self.joints)
-                                or self.ref_pub.get_subscription_count() < len(self.joints)):
-                return list(self.joints)
-            return missing
-
-        def _start(self) -> None:
-            publishers = self.count_publishers(contract.JOINT_STATES_TOPIC)
-            if publishers > 1:
-                domain = os.environ.get('ROS_DOMAIN_ID', '0')
-                self._finish(1, f'{PROG}: error: another node publishes /joint_states on '
-                                f'ROS_DOMAIN_ID {domain} (a running graph?): replay needs a '
-                                'domain of its own')
-                return
-            self.get_logger().info('controllers discovered: replay starts')
-            self.wall0 = time.monotonic()
-            self.next_progress = self.wall0 + self.progress_s
-            self._publish_step(0)
-
-        # -------------------------------------------------------------- stepping
-        def _publish_step(self, k: int) -> None:
-            stamp = self.rec.stamps[k]
-            chunks = self.rec.chunks
-            while self.next_chunk < len(chunks) and \
-                    chunks[self.next_chunk][0] <= stamp + LOOKAHEAD_NS:
-                self.ref_pub.publish(chunks[self.next_chunk][2])
-                self.next_chunk += 1
-            self.k = k
-            self.answers = {}
-            self.step_started = time.monotonic()
-            self._clock_msg.clock = time_msg(stamp)
-            self.clock_pub.publish(self._clock_msg)
-            self.state_pub.publish(self.rec.states[k])
-
-        def _on_command(self, joint: str, msg) -> None:
-            if self.outcome is not None or self.k < 0:
-                return
-            stamp = stamp_ns_of(msg.header.stamp)
-            if stamp != self.rec.stamps[self.k] or joint in self.answers or \
-                    len(msg.effort) != 1:
-                self.ignored += 1
-                return
-            self.answers[joint] = msg.effort[0]
-            if len(self.answers) == len(self.joints):
-                self._check_step()
-
-        def _check_step(self) -> None:
-            k = self.k
-            differing = []
-            for joint in self.joints:
-                recorded, replayed = self.rec.efforts[joint][k], self.answers[joint]
-                if math.isfinite(recorded) and math.isfinite(replayed):
-                    self.max_diff = max(self.max_diff, abs(recorded - replayed))
-                if not efforts_equal(recorded, replayed, self.tolerance):
-                    differing.append((joint, recorded, replayed))
-            if differing:
-                joint, recorded, replayed = differing[0]
-                others = f' ({len(differing)} of {len(self.joints)} joints differ at this step)' \
-                    if len(differing) > 1 else ''
-                self._finish(1, f'{PROG}: DIFFERENCE at step {k} (t = '
-                                f'{_fmt_t(self.rec.stamps[k])}) joint {joint}: recorded '
-                                f'{recorded!r}, replayed {replayed!r}{others}', verdict=True)
-                return
-            if k + 1 == len(self.rec.stamps):
-                wall = time.monotonic() - self.wall0
-                how = 'bit for bit' if self.tolerance == 0.0 else \
-                    f'within tolerance {self.tolerance:g}'
-                self._finish(0, f'{PROG}: OK: {k + 1} steps x {len(self.joints)} joints equal '
-                                f'{how} to {self.rec.path}; max abs difference '
-                                f'{self.max_diff:.6g}; reference: {self.rec.reference}; wall '
-                                f'{wall:.1f} s ({(k + 1) / max(wall, 1e-9):.0f} steps/s)',
-                             verdict=True)
-                return
-            self._publish_step(k + 1)
-
-        # -------------------------------------------------------------- watchdog
-        def _watchdog(self) -> None:
-            if self.outcome is not None or self.stopping():
-                return  # (a terminal Ctrl-C also stops the controllers: not their failure)
-            code = self.controllers.poll()
-            if code is not None:
-                where = 'before it was ready' if self.k < 0 else \
-                    f'at step {self.k} (t = {_fmt_t(self.rec.stamps[self.k])})'
-                self._finish(2 if code == 2 and self.k < 0 else 1,
-                             f'{PROG}: error: the controller process exited with code {code} '
-                             f'{where}: {self.controllers.error_line()}')
-                return
-            now = time.monotonic()
-            if self.k < 0:
-                missing = self._not_ready()
-                if not missing:
-                    self._start()
-                elif now - self.created > self.startup_timeout_s:
-                    self._finish(1, f'{PROG}: error: the controllers of '
-                                    f'{", ".join(missing)} were not discovered within '
-                                    f'{self.startup_timeout_s:g} s')
-                return
-            if now - self.step_started > self.timeout_s:
-                missing = [j for j in self.joints if j not in self.answers]
-                self._finish(1, f'{PROG}: error: no effort command for step {self.k} (t = '
-                                f'{_fmt_t(self.rec.stamps[self.k])}) from '
-                                f'{", ".join(missing)} within {self.timeout_s:g} s')
-                return
-            if now >= self.next_progress:
-                self.next_progress = now + self.progress_s
-                done = self.k
-                self.get_logger().info(
-                    f'step {done} / {len(self.rec.stamps)} (t = '
-                    f'{_fmt_t(self.rec.stamps[self.k])}), '
-                    f'{done / max(now - self.wall0, 1e-9):.0f} steps/s')
-
-        def _finish(self, code: int, line: str, verdict: bool = False) -> None:
-            if self.outcome is None:
-                self.outcome = Outcome(code, line, verdict)
-
-    return ReplayNode
 
 
 # --------------------------------------------------------------------------------------------
@@ -846,9 +689,10 @@ def run(ns, ros_args: Sequence[str]) -> int:
     try:
         rclpy.init(args=[PROG], signal_handler_options=SignalHandlerOptions.NO)
         controllers = ControllerProcess(cmd)
-        node = _node_class()(recording, controllers, tolerance=ns.tolerance,
-                             timeout_s=ns.timeout, startup_timeout_s=ns.startup_timeout,
-                             progress_s=ns.progress)
+        from exo_bringup.replay_node import ReplayNode
+        node = ReplayNode(recording, controllers, tolerance=ns.tolerance,
+                          timeout_s=ns.timeout, startup_timeout_s=ns.startup_timeout,
+                          progress_s=ns.progress)
         node.stopping = lambda: stop.requested
         executor = make_executor()
         executor.add_node(node)
