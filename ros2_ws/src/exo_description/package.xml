@@ -7,9 +7,10 @@
   <maintainer email="exo-team@example.com">exo team</maintainer>
   <license>Apache-2.0</license>
 
-
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+
+  <exec_depend>ament_index_python</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
