@@ -1,4 +1,5 @@
-"""Per-joint control laws: TDE-iPI (MFC), NFTSMC, MFANFTSMC and a second-order TDE law.
+"""
+Per-joint control laws: TDE-iPI (MFC), NFTSMC, MFANFTSMC and a second-order TDE law.
 
 Pure Python scalar math (``math`` only, no ROS, no numpy): one controller object per
 joint, stepped once per sample (T = 1 ms by default). The first three laws follow
@@ -104,14 +105,14 @@ way. :data:`CONTROLLERS` is the read-only name -> class mapping, built at import
 from __future__ import annotations
 
 import abc
-import math
-import warnings
 from dataclasses import dataclass, field, fields
 from importlib.metadata import entry_points
+import math
 from math import copysign, exp, fabs, isfinite
 from numbers import Real
 from types import MappingProxyType
 from typing import ClassVar, Mapping, NamedTuple
+import warnings
 
 __all__ = [
     'FIELDS', 'StepRecord', 'ENTRY_POINT_GROUP',
@@ -129,7 +130,8 @@ ENTRY_POINT_GROUP = 'exo_control.controllers'
 
 
 class StepRecord(NamedTuple):
-    """What one controller step saw and computed (fields in :data:`FIELDS` order).
+    """
+    What one controller step saw and computed (fields in :data:`FIELDS` order).
 
     Attributes
     ----------
@@ -152,6 +154,7 @@ class StepRecord(NamedTuple):
         Torque before saturation (N m).
     tau : float
         Applied torque, ``tau_unsat`` clipped to ``+/-tau_max``.
+
     """
 
     q_d: float
@@ -168,7 +171,8 @@ class StepRecord(NamedTuple):
 
 
 class StartupCheck(NamedTuple):
-    """The outcome of one start-up check of a law (:meth:`JointController.startup_checks`).
+    """
+    The outcome of one start-up check of a law (:meth:`JointController.startup_checks`).
 
     Attributes
     ----------
@@ -176,6 +180,7 @@ class StartupCheck(NamedTuple):
         Whether the condition holds.
     message : str
         One line saying what was checked and with which values.
+
     """
 
     ok: bool
@@ -183,7 +188,8 @@ class StartupCheck(NamedTuple):
 
 
 class SearchRange(NamedTuple):
-    """Where the gain tuner (``ros2 run exo_control tune``) searches one gain.
+    """
+    Where the gain tuner (``ros2 run exo_control tune``) searches one gain.
 
     Attributes
     ----------
@@ -191,6 +197,7 @@ class SearchRange(NamedTuple):
         Bounds (inclusive), ``0 < low < high`` for a log-uniform range.
     log : bool
         Log-uniform (the range spans decades) or uniform.
+
     """
 
     low: float
@@ -203,7 +210,10 @@ class SearchRange(NamedTuple):
 # of velocity error per sample, from ~0.05 N m at the ankle to ~1000 N m at the hip).
 _ALPHA = SearchRange(1.0e-3, 20.0)
 _SIGMA = SearchRange(0.1, 300.0)
-_SWITCH = SearchRange(1.0e-5, 10.0)     # lambda, E, E_hat_max of the first-order laws
+# lambda, E, E_hat_max of the first-order laws: the incremental law integrates the switching
+# term, which excites an oscillation of about (4/pi)(E_hat + lambda) J/b rad (PAPER_NOTES
+# section 5; J/b ~ 0.04..0.4 s on this leg), so above ~0.1 it is a limit cycle, not a gain
+_SWITCH = SearchRange(1.0e-6, 0.1)
 _LEAK = SearchRange(1.0e-3, 100.0)      # 1/s
 
 
@@ -262,7 +272,8 @@ _ADAPT_RULES = {'lam': _NONNEG, 'E_hat0': _NONNEG,
 
 @dataclass(frozen=True, slots=True)
 class MFCGains:
-    """Gains of the TDE-iPI (MFC) law of one joint.
+    """
+    Gains of the TDE-iPI (MFC) law of one joint.
 
     Parameters
     ----------
@@ -276,6 +287,7 @@ class MFCGains:
         Surface exponent ``gamma = p/l`` (errata: 5/3), ``1 < gamma < phi``, ``gamma < 2``.
     tau_max : float
         Torque limit (N m, > 0, may be inf).
+
     """
 
     alpha: float
@@ -301,7 +313,8 @@ class MFCGains:
 
 @dataclass(frozen=True, slots=True)
 class NFTSMCGains:
-    """Gains of the constant-switching-gain NFTSMC law of one joint.
+    """
+    Gains of the constant-switching-gain NFTSMC law of one joint.
 
     Parameters
     ----------
@@ -315,6 +328,7 @@ class NFTSMCGains:
         Constant switching gain (>= 0).
     tau_max : float
         Torque limit (N m, > 0, may be inf).
+
     """
 
     alpha: float
@@ -340,7 +354,8 @@ class NFTSMCGains:
 
 @dataclass(frozen=True, slots=True)
 class MFANFTSMCGains:
-    """Gains of the adaptive MFANFTSMC law of one joint.
+    """
+    Gains of the adaptive MFANFTSMC law of one joint.
 
     Parameters
     ----------
@@ -360,6 +375,7 @@ class MFANFTSMCGains:
         Leak rate towards E_hat0 in 1/s (default 0: off).
     dead_zone : float, optional
         No adaptation while ``|s| <= dead_zone`` (default 0: off).
+
     """
 
     alpha: float
@@ -388,7 +404,8 @@ class MFANFTSMCGains:
 
 @dataclass(frozen=True, slots=True)
 class TDE2Gains:
-    """Gains of the second-order TDE law (``tde2``, not in the paper) of one joint.
+    """
+    Gains of the second-order TDE law (``tde2``, not in the paper) of one joint.
 
     Parameters
     ----------
@@ -404,6 +421,7 @@ class TDE2Gains:
         Torque limit (N m, > 0, may be inf).
     E_hat_max, leakage, dead_zone : float, optional
         Adaptive-law options as for :class:`MFANFTSMCGains` (off by default).
+
     """
 
     m_bar: float
@@ -436,7 +454,8 @@ def _bad_input(q_d, qdot_d, qddot_d, q, qdot):
 
 
 class JointController(abc.ABC):
-    """One joint's controller: construct with gains, then call :meth:`step` every sample.
+    """
+    One joint's controller: construct with gains, then call :meth:`step` every sample.
 
     Parameters
     ----------
@@ -450,6 +469,7 @@ class JointController(abc.ABC):
     ValueError
         If ``gains`` is not a ``gains_type`` instance or ``dt`` is not a positive finite
         number (the message names the parameter).
+
     """
 
     #: Registry name of the law (also the entry-point name).
@@ -470,20 +490,26 @@ class JointController(abc.ABC):
 
     @classmethod
     def gain_keys(cls) -> tuple[str, ...]:
-        """The law's gain keys as the gains YAML names them (``gains_type``'s fields in order,
-        ``lam`` as ``lambda``): what ``-p gain_<key>:=`` overrides (lower-cased) and what
-        :attr:`search_space` may search."""
+        """
+        Return the law's gain keys as the gains YAML names them.
+
+        ``gains_type``'s fields in order, ``lam`` as ``lambda``: what ``-p gain_<key>:=`` overrides
+        (lower-cased) and what :attr:`search_space` may search.
+        """
         return tuple(_yaml_name(f) for f in fields(cls.gains_type))
 
     @classmethod
     def gain_parameters(cls) -> Mapping[str, str]:
-        """ROS parameter name -> gain key: ``gain_<key lower-cased>`` for every
-        :meth:`gain_keys` entry (e.g. ``gain_kp`` -> ``Kp``).
+        """
+        Map ROS parameter name -> gain key.
+
+        ``gain_<key lower-cased>`` for every :meth:`gain_keys` entry (e.g. ``gain_kp`` -> ``Kp``).
 
         Raises
         ------
         ValueError
             If two keys of the law differ only in case (they would share a parameter).
+
         """
         out = {}
         for key in cls.gain_keys():
@@ -497,7 +523,8 @@ class JointController(abc.ABC):
     @classmethod
     def startup_checks(cls, gains, joint_inertia: float | None = None, *,
                        joint: str = 'the joint', context: str = '') -> tuple[StartupCheck, ...]:
-        """Conditions to report once before the first step (none by default).
+        """
+        Conditions to report once before the first step (none by default).
 
         Parameters
         ----------
@@ -515,6 +542,7 @@ class JointController(abc.ABC):
         tuple of StartupCheck
             ``(ok, message)`` pairs: the caller logs ``message`` as info when ok, as a warning
             otherwise.
+
         """
         return ()
 
@@ -529,7 +557,7 @@ class JointController(abc.ABC):
 
     @property
     def gains(self):
-        """The (frozen) gains this controller was built with."""
+        """Return the (frozen) gains this controller was built with."""
         return self._gains
 
     @property
@@ -547,7 +575,8 @@ class JointController(abc.ABC):
     @abc.abstractmethod
     def step(self, q_d: float, qdot_d: float, qddot_d: float, q: float,
              qdot: float) -> StepRecord:
-        """Advance one sample and return what was computed.
+        """
+        Advance one sample and return what was computed.
 
         Parameters
         ----------
@@ -566,6 +595,7 @@ class JointController(abc.ABC):
         ------
         ValueError
             If an input is not finite (the controller state is left unchanged).
+
         """
 
 
@@ -769,7 +799,7 @@ class TDE2(JointController):
 
     @classmethod
     def startup_checks(cls, gains, joint_inertia=None, *, joint='the joint', context=''):
-        """The TDE stability condition ``M_bar < 2*J`` (:func:`tde_stability_ok`)."""
+        """Check the TDE stability condition ``M_bar < 2*J`` (:func:`tde_stability_ok`)."""
         if joint_inertia is None:
             raise ValueError('tde2: the start-up check needs the joint inertia J')
         m_bar, inertia = float(gains.m_bar), float(joint_inertia)
@@ -823,7 +853,8 @@ class TDE2(JointController):
 
 
 def tde_stability_ok(m_bar: float, inertia: float) -> bool:
-    """Whether a second-order TDE with estimate ``m_bar`` is stable on inertia ``inertia``.
+    """
+    Whether a second-order TDE with estimate ``m_bar`` is stable on inertia ``inertia``.
 
     The one-sample TDE loop of :class:`TDE2` on ``J*ddq = tau + h`` is
     ``tau_k = (1 - M_bar/J)*tau_{k-1} + ...``, stable for ``0 < M_bar < 2*J`` (Hsia;
@@ -846,6 +877,7 @@ def tde_stability_ok(m_bar: float, inertia: float) -> bool:
     ------
     ValueError
         If an argument is not a positive finite number.
+
     """
     m_bar = _check_number('m_bar', m_bar, positive=True)
     inertia = _check_number('inertia', inertia, positive=True)
@@ -898,24 +930,31 @@ CONTROLLERS: Mapping[str, type] = _build_registry()
 
 
 def controller_names() -> tuple[str, ...]:
-    """Registered controller names: the built-in ones in paper order, then the others sorted."""
+    """
+    Return the registered controller names.
+
+    The built-in ones in paper order, then the others sorted.
+    """
     builtin = tuple(cls.name for cls in _BUILTIN)
     return builtin + tuple(sorted(n for n in CONTROLLERS if n not in builtin))
 
 
 def search_space(name: str) -> Mapping[str, SearchRange]:
-    """The tuner's search space of a registered law (YAML key -> :class:`SearchRange`).
+    """
+    Return the tuner's search space of a registered law (YAML key -> :class:`SearchRange`).
 
     Raises
     ------
     KeyError
         For an unknown law name.
+
     """
     return CONTROLLERS[name].search_space
 
 
 def make_controller(name: str, gains, *, dt: float = 1e-3) -> JointController:
-    """Build the registered controller ``name`` with ``gains`` and sample time ``dt``.
+    """
+    Build the registered controller ``name`` with ``gains`` and sample time ``dt``.
 
     Parameters
     ----------
@@ -934,6 +973,7 @@ def make_controller(name: str, gains, *, dt: float = 1e-3) -> JointController:
     ------
     ValueError
         For an unknown name (the message lists the known ones) or bad gains/dt.
+
     """
     try:
         cls = CONTROLLERS[name]
