@@ -1,4 +1,5 @@
-"""The exoskeleton graph's contract and runtime.
+"""
+The exoskeleton graph's contract and runtime.
 
 * :mod:`exo_graph.contract`: plain names (topics, message types, step length, node names,
   gait modes, intentions); no rclpy import.

@@ -1,4 +1,5 @@
-"""The graph's public contract as plain names: topics, message types, step, nodes, modes.
+"""
+The graph's public contract as plain names: topics, message types, step, nodes, modes.
 
 No rclpy import: scripts, reports and bag tools use these names without ROS set up. The QoS
 profiles of these topics are in :mod:`exo_graph.qos`.
@@ -49,5 +50,5 @@ def controller_state_topic(joint: str) -> str:
 
 
 def controller_node_name(joint: str) -> str:
-    """The node name of ``joint``'s controller."""
+    """Return the node name of ``joint``'s controller."""
     return CONTROLLER_NODE_PREFIX + joint

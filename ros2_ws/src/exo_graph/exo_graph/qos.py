@@ -1,4 +1,5 @@
-"""Named QoS profiles of the graph's topics (names in :mod:`exo_graph.contract`).
+"""
+Named QoS profiles of the graph's topics (names in :mod:`exo_graph.contract`).
 
 Every node, the in-process experiment (which writes the same topics into its bag with these
 profiles) and the tools take the profiles from here. Importing this module needs rclpy's QoS
@@ -11,10 +12,10 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
                        ReliabilityPolicy)
 
 from exo_description.model import ACTUATED_JOINTS
-from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, CONTROLLER_STATE_TYPE,
-                                EFFORT_COMMAND_TYPE, JOINT_STATES_TOPIC, JOINT_STATES_TYPE,
-                                MODE_TOPIC, MODE_TYPE, REFERENCE_TOPIC, REFERENCE_TYPE,
-                                controller_state_topic, effort_command_topic)
+from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, controller_state_topic,
+                                CONTROLLER_STATE_TYPE, effort_command_topic, EFFORT_COMMAND_TYPE,
+                                JOINT_STATES_TOPIC, JOINT_STATES_TYPE, MODE_TOPIC, MODE_TYPE,
+                                REFERENCE_TOPIC, REFERENCE_TYPE)
 
 #: History depth of the per-step topics (1 s at 1 kHz).
 STEP_HISTORY = 1000

@@ -1,4 +1,5 @@
-"""What every node executable of the graph shares: the executor, sim time, the main() idiom.
+"""
+What every node executable of the graph shares: the executor, sim time, the main() idiom.
 
 * :func:`make_executor`: ``rclpy.experimental.EventsExecutor`` where it imports (about 3x faster
   than the SingleThreadedExecutor for the graph's lockstep message pattern), else the
@@ -21,7 +22,7 @@ import yaml
 
 
 def make_executor(context=None):
-    """The fastest available executor (EventsExecutor, else SingleThreadedExecutor)."""
+    """Make the fastest available executor (EventsExecutor, else SingleThreadedExecutor)."""
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:  # older rclpy
@@ -33,7 +34,7 @@ def make_executor(context=None):
 
 
 def _ros_args(argv: Sequence[str]) -> List[List[str]]:
-    """The ``--ros-args ... [--]`` sections of ``argv``."""
+    """Return the ``--ros-args ... [--]`` sections of ``argv``."""
     sections, current = [], None
     for arg in argv:
         if arg == '--ros-args':
@@ -99,7 +100,8 @@ class ProcessExit:
 def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
               args: Optional[Sequence[str]] = None,
               on_shutdown: Optional[Callable[[list], None]] = None) -> int:
-    """Init rclpy, build the nodes, spin them on one executor, and clean up.
+    """
+    Init rclpy, build the nodes, spin them on one executor, and clean up.
 
     Parameters
     ----------
@@ -115,6 +117,7 @@ def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
     -------
     int
         The exit code: 0 on Ctrl-C or external shutdown, else the code a node requested.
+
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException

@@ -6,7 +6,7 @@ from builtin_interfaces.msg import Time
 
 
 def time_msg(stamp_ns: int) -> Time:
-    """A ``builtin_interfaces/Time`` of an integer nanosecond stamp (sim time)."""
+    """Build a ``builtin_interfaces/Time`` of an integer nanosecond stamp (sim time)."""
     sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
     return Time(sec=sec, nanosec=nanosec)
 
