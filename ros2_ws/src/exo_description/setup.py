@@ -1,5 +1,5 @@
-import os
 from glob import glob
+import os
 
 from setuptools import find_packages, setup
 
@@ -29,7 +29,8 @@ setup(
     zip_safe=True,
     maintainer='exo team',
     maintainer_email='exo-team@example.com',
-    description='URDF, modified D-H geometry and kinematics (FK, closed-form IK) of the 12-DOF lower-limb exoskeleton',
+    description=('URDF, modified D-H geometry and kinematics (FK, closed-form IK) of the 12-DOF '
+                 'lower-limb exoskeleton'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

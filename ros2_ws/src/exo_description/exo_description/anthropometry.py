@@ -1,4 +1,5 @@
-"""Mass properties of the wearer's leg segments and of the exoskeleton's own segments.
+"""
+Mass properties of the wearer's leg segments and of the exoskeleton's own segments.
 
 Plain Python (no ROS).
 
@@ -9,13 +10,13 @@ an axis transverse to the segment) follow the anthropometric table of D. A. Wint
 *Biomechanics and Motor Control of Human Movement*, 4th ed., Wiley 2009, Table 4.1 (Dempster's
 cadaver data as adapted by Winter):
 
-========  ===========================================  =============  ================  ==============
-segment   end points                                   mass / M       COM / L (prox.)   k_COM / L
-========  ===========================================  =============  ================  ==============
-thigh     greater trochanter / femoral condyles        0.100          0.433             0.323
-leg       femoral condyles / medial malleolus          0.0465         0.433             0.302
-foot      lateral malleolus / head of metatarsal II    0.0145         0.50              0.475
-========  ===========================================  =============  ================  ==============
+========  =========================================  ========  ===============  =========
+segment   end points                                 mass / M  COM / L (prox.)  k_COM / L
+========  =========================================  ========  ===============  =========
+thigh     greater trochanter / femoral condyles      0.100     0.433            0.323
+leg       femoral condyles / medial malleolus        0.0465    0.433            0.302
+foot      lateral malleolus / head of metatarsal II  0.0145    0.50             0.475
+========  =========================================  ========  ===============  =========
 
 Winter gives no longitudinal (about the segment's own axis) radius of gyration; the values used
 are de Leva's (J. Biomech. 29(9):1223-1230, 1996, male): thigh 0.149 L, shank 0.103 L, foot
@@ -37,12 +38,12 @@ powered hip-knee-ankle orthosis, loaded by :func:`load_body`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from pathlib import Path
 from typing import Mapping, Optional, Tuple
 
-from .model import PathLike, config_path, finite_number, read_yaml_mapping
+from .model import config_path, finite_number, PathLike, read_yaml_mapping
 
 #: Winter (2009) Table 4.1: (mass fraction of body mass, COM from the proximal end / L,
 #: radius of gyration about the COM / L).
@@ -62,8 +63,9 @@ HEIGHT_FRACTIONS: Mapping[str, float] = {
 FOOT_FORWARD_FRACTION = 0.55
 
 #: Names of the exoskeleton's own segments (keys of ``exoskeleton`` in ``config/body.yaml``).
-EXO_SEGMENTS: Tuple[str, ...] = ('pelvis_frame', 'hip_aa_drives', 'hip_aa_bracket', 'hip_ei_module', 'thigh_frame',
-                                 'shank_frame', 'ankle_aa_yoke', 'foot_plate')
+EXO_SEGMENTS: Tuple[str, ...] = ('pelvis_frame', 'hip_aa_drives', 'hip_aa_bracket',
+                                 'hip_ei_module', 'thigh_frame', 'shank_frame', 'ankle_aa_yoke',
+                                 'foot_plate')
 
 #: Accepted ranges of the wearer's body mass (kg) and height (m).
 BODY_MASS_RANGE = (20.0, 250.0)
@@ -72,7 +74,8 @@ BODY_HEIGHT_RANGE = (1.0, 2.5)
 
 @dataclass(frozen=True)
 class Segment:
-    """Mass properties of one wearer segment, in segment coordinates.
+    """
+    Mass properties of one wearer segment, in segment coordinates.
 
     Attributes
     ----------
@@ -88,6 +91,7 @@ class Segment:
         Radius of gyration about the COM, transverse axes (m).
     gyration_longitudinal : float
         Radius of gyration about the segment's own axis (m).
+
     """
 
     name: str
@@ -110,7 +114,8 @@ class Segment:
 
 @dataclass(frozen=True)
 class FootGeometry:
-    """Ankle-to-metatarsal-head segment of the foot, in the foot frame (x forward, y down).
+    """
+    Ankle-to-metatarsal-head segment of the foot, in the foot frame (x forward, y down).
 
     Attributes
     ----------
@@ -120,6 +125,7 @@ class FootGeometry:
         Ankle height above the sole (m).
     foot_length : float
         Heel-to-toe length (m).
+
     """
 
     forward: float
@@ -129,7 +135,8 @@ class FootGeometry:
 
 @dataclass(frozen=True)
 class BodyConfig:
-    """Contents of ``config/body.yaml``.
+    """
+    Contents of ``config/body.yaml``.
 
     Attributes
     ----------
@@ -139,6 +146,7 @@ class BodyConfig:
         Default wearer height (m).
     exo_masses : tuple of (str, float)
         Exoskeleton segment masses (kg), in :data:`EXO_SEGMENTS` order.
+
     """
 
     body_mass: float
@@ -150,33 +158,46 @@ class BodyConfig:
         for key, value in self.exo_masses:
             if key == name:
                 return value
-        raise ValueError(f'exoskeleton segment: unknown name {name!r}; expected one of {EXO_SEGMENTS}')
+        raise ValueError(f'exoskeleton segment: unknown name {name!r}; '
+                         f'expected one of {EXO_SEGMENTS}')
 
     @property
     def exo_leg_mass(self) -> float:
-        """Exoskeleton mass of one leg (all segments except the pelvis frame and hip A/A drives), kg."""
+        """
+        Return the exoskeleton mass of one leg, kg.
+
+        All segments except the pelvis frame and hip A/A drives.
+        """
         return sum(v for k, v in self.exo_masses if k not in ('pelvis_frame', 'hip_aa_drives'))
 
 
 def check_body(body_mass: float, body_height: float) -> Tuple[float, float]:
-    """Validate the wearer's body mass (kg) and height (m); return them as floats.
+    """
+    Validate the wearer's body mass (kg) and height (m); return them as floats.
 
     Raises
     ------
     ValueError
         Naming the bad input and the accepted range.
+
     """
     for name, value, (lo, hi), unit in (('body_mass', body_mass, BODY_MASS_RANGE, 'kg'),
                                         ('body_height', body_height, BODY_HEIGHT_RANGE, 'm')):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        if (isinstance(value, bool) or not isinstance(value, (int, float))
+                or not math.isfinite(value)):
             raise ValueError(f'{name}: expected a finite number, got {value!r}')
         if not lo <= value <= hi:
-            raise ValueError(f'{name}: {value!r} {unit} is outside the accepted range [{lo}, {hi}] {unit}')
+            raise ValueError(f'{name}: {value!r} {unit} is outside the accepted range '
+                             f'[{lo}, {hi}] {unit}')
     return float(body_mass), float(body_height)
 
 
 def segment_mass(name: str, body_mass: float) -> float:
-    """Winter's segment mass (kg) of ``'thigh'``, ``'shank'`` or ``'foot'`` for a body mass (kg)."""
+    """
+    Return Winter's segment mass (kg) of ``'thigh'``, ``'shank'`` or ``'foot'``.
+
+    For the body mass ``body_mass`` (kg).
+    """
     if name not in WINTER_TABLE:
         raise ValueError(f'segment: unknown name {name!r}; expected one of {tuple(WINTER_TABLE)}')
     return WINTER_TABLE[name][0] * float(body_mass)
@@ -192,7 +213,8 @@ def foot_geometry(body_height: float) -> FootGeometry:
 
 def wearer_segments(body_mass: float, body_height: float, thigh_length: Optional[float] = None,
                     shank_length: Optional[float] = None) -> Mapping[str, Segment]:
-    """Mass properties of the wearer's thigh, shank and foot (one leg).
+    """
+    Mass properties of the wearer's thigh, shank and foot (one leg).
 
     Parameters
     ----------
@@ -207,6 +229,7 @@ def wearer_segments(body_mass: float, body_height: float, thigh_length: Optional
     -------
     dict
         A new dict ``{'thigh': Segment, 'shank': Segment, 'foot': Segment}``.
+
     """
     body_mass, body_height = check_body(body_mass, body_height)
     lengths = {
@@ -234,7 +257,8 @@ def wearer_leg_mass(body_mass: float) -> float:
 
 
 def load_body(path: Optional[PathLike] = None) -> BodyConfig:
-    """Load ``config/body.yaml`` (default wearer and exoskeleton segment masses).
+    """
+    Load ``config/body.yaml`` (default wearer and exoskeleton segment masses).
 
     Parameters
     ----------
@@ -249,6 +273,7 @@ def load_body(path: Optional[PathLike] = None) -> BodyConfig:
     ------
     ValueError
         If the file is missing or malformed.
+
     """
     path = Path(path) if path is not None else config_path('body.yaml')
     data = read_yaml_mapping(path)

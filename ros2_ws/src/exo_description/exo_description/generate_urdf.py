@@ -1,11 +1,12 @@
-"""Generate the exoskeleton's URDF (12 DOF) from the D-H geometry, Table 1 and the mass model.
+"""
+Generate the exoskeleton's URDF (12 DOF) from the D-H geometry, Table 1 and the mass model.
 
 Structure::
 
     pelvis (root; the simulator fixes it to the world)
      └─ fixed pelvis_to_dh_base ─ dh_base (the D-H base frame: x0 left, y0 up, z0 forward)
          ├─ left_hip_aa ─ left_hip_aa_link ─ left_hip_ei ─ ... ─ left_ankle_fe ─ left_ankle_fe_link
-         │                                                          └─ left_ankle_aa ─ left_foot_link
+         │                                                        └─ left_ankle_aa ─ left_foot_link
          └─ right_... (same)
 
 Each revolute joint ``<side>_<joint>`` (D-H joint i) has the child link ``<side>_<joint>_link``
@@ -32,8 +33,8 @@ import numpy as np
 
 from . import anthropometry
 from .kinematics import dh_transform
-from .model import (ACTUATED_LEG_JOINTS, SIDES, DHModel, JointLimits, LegDH, load_dh,
-                    load_joint_limits)
+from .model import (ACTUATED_LEG_JOINTS, DHModel, JointLimits, LegDH, load_dh, load_joint_limits,
+                    SIDES)
 
 ROBOT_NAME = 'exo12'
 #: Radius (m) of the exoskeleton's thigh and shank bars (solid-cylinder inertia, visuals).
@@ -59,16 +60,19 @@ HIP_AA_DRIVES_BOX = (0.30, 0.08, 0.10)
 # ----------------------------------------------------------------------------------------------
 
 def rotation_to_rpy(rot) -> Tuple[float, float, float]:
-    """URDF roll, pitch, yaw of a rotation matrix ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
+    """
+    URDF roll, pitch, yaw of a rotation matrix ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
 
     Parameters
     ----------
     rot : array_like, shape (3, 3)
+        The rotation matrix ``R``.
 
     Returns
     -------
     tuple of float
         (roll, pitch, yaw), rad. At gimbal lock (pitch = +-pi/2) yaw is 0.
+
     """
     r = np.asarray(rot, dtype=float)
     cp = math.hypot(r[0, 0], r[1, 0])
@@ -121,7 +125,11 @@ def _origin_of(transform) -> str:
 # ----------------------------------------------------------------------------------------------
 
 class Body:
-    """A rigid mass: ``mass`` (kg), ``com`` (3,) and ``inertia`` (3x3 about the COM), link frame."""
+    """
+    A rigid mass in its link frame.
+
+    ``mass`` (kg), ``com`` (3,) and ``inertia`` (3x3 about the COM), link frame.
+    """
 
     __slots__ = ('name', 'mass', 'com', 'inertia')
 
@@ -145,7 +153,11 @@ def rod_x_inertia(mass: float, length: float, radius: float) -> np.ndarray:
 
 
 def segment_inertia(seg: anthropometry.Segment, axis) -> np.ndarray:
-    """Inertia (3x3) of a wearer segment whose long axis is the unit vector ``axis`` (x-y plane)."""
+    """
+    Return the inertia (3x3) of a wearer segment.
+
+    The segment's long axis is the unit vector ``axis`` (x-y plane).
+    """
     e = np.asarray(axis, dtype=float)
     e = e / np.linalg.norm(e)
     e_perp = np.array([-e[1], e[0], 0.0])
@@ -155,7 +167,7 @@ def segment_inertia(seg: anthropometry.Segment, axis) -> np.ndarray:
 
 
 def combine(bodies: Sequence[Body]) -> Body:
-    """Combined mass, COM and inertia about the combined COM (parallel-axis theorem)."""
+    """Combine mass, COM and inertia about the combined COM (parallel-axis theorem)."""
     mass = sum(b.mass for b in bodies)
     com = sum(b.mass * b.com for b in bodies) / mass
     inertia = np.zeros((3, 3))
@@ -193,13 +205,15 @@ def _inertial_xml(body: Body, indent: str) -> List[str]:
 
 def leg_link_bodies(leg: LegDH, body: anthropometry.BodyConfig, body_mass: float,
                     body_height: float) -> dict:
-    """Mass bodies of one leg's links, in the link frames.
+    """
+    Mass bodies of one leg's links, in the link frames.
 
     Returns
     -------
     dict
         ``{link suffix: [Body, ...]}`` for ``hip_aa``, ``hip_ei``, ``hip_fe``, ``knee_fe``,
         ``ankle_fe`` and ``foot``.
+
     """
     rows = leg.rows
     thigh_len, shank_len = rows[3].a, rows[4].a
@@ -254,15 +268,18 @@ def _visual_box(indent: str, xyz, size, material: str, rpy=(0.0, 0.0, 0.0)) -> L
 
 
 def _visual_bar_x(indent: str, length: float, radius: float, material: str) -> List[str]:
-    return [f'{indent}<visual>', f'{indent}  {_origin([0.5 * length, 0, 0], [0, 0.5 * math.pi, 0])}',
-            f'{indent}  <geometry><cylinder radius="{_fmt(radius)}" length="{_fmt(length)}"/></geometry>',
+    return [f'{indent}<visual>',
+            f'{indent}  {_origin([0.5 * length, 0, 0], [0, 0.5 * math.pi, 0])}',
+            f'{indent}  <geometry><cylinder radius="{_fmt(radius)}" '
+            f'length="{_fmt(length)}"/></geometry>',
             f'{indent}  <material name="{material}"/>', f'{indent}</visual>']
 
 
 def build_urdf(body_mass: Optional[float] = None, body_height: Optional[float] = None,
                dh: Optional[DHModel] = None, limits: Optional[JointLimits] = None,
                body: Optional[anthropometry.BodyConfig] = None) -> str:
-    """Build the URDF text.
+    """
+    Build the URDF text.
 
     Parameters
     ----------
@@ -286,6 +303,7 @@ def build_urdf(body_mass: Optional[float] = None, body_height: Optional[float] =
     ------
     ValueError
         On a bad body mass or height, or a malformed configuration file.
+
     """
     dh = load_dh() if dh is None else dh
     limits = load_joint_limits() if limits is None else limits
@@ -297,11 +315,14 @@ def build_urdf(body_mass: Optional[float] = None, body_height: Optional[float] =
     ind1, ind2 = '  ', '    '
     out = [
         '<?xml version="1.0"?>',
-        '<!-- Generated by `generate_urdf` (exo_description/generate_urdf.py) from config/dh.yaml,',
+        '<!-- Generated by `generate_urdf` (exo_description/generate_urdf.py) from '
+        'config/dh.yaml,',
         '     config/joint_limits.yaml and config/body.yaml: do not edit by hand.',
         f'     Wearer: body mass {_fmt(body_mass)} kg, height {_fmt(body_height)} m.',
-        '     Link <side>_<joint>_link is modified D-H frame i; joint positions are anatomical angles',
-        '     (0 = upright neutral; flexion, abduction, external rotation, dorsiflexion positive).',
+        '     Link <side>_<joint>_link is modified D-H frame i; joint positions are anatomical '
+        'angles',
+        '     (0 = upright neutral; flexion, abduction, external rotation, dorsiflexion '
+        'positive).',
         '     Effort and velocity limits are documentation only. -->',
         f'<robot name="{ROBOT_NAME}">',
         f'{ind1}<material name="exo_frame"><color rgba="0.55 0.57 0.6 1"/></material>',
@@ -372,7 +393,8 @@ def build_urdf(body_mass: Optional[float] = None, body_height: Optional[float] =
                 f'{ind1}<link name="{link}">', *_inertial_xml(combine(bodies['foot']), ind2),
                 *_visual_box(ind2, [foot.foot_length * (0.5 - ANKLE_FROM_HEEL_FRACTION),
                                     foot.down + 0.5 * FOOT_PLATE_THICKNESS, 0.0],
-                             [foot.foot_length, FOOT_PLATE_THICKNESS, FOOT_PLATE_WIDTH], 'exo_foot'),
+                             [foot.foot_length, FOOT_PLATE_THICKNESS, FOOT_PLATE_WIDTH],
+                             'exo_foot'),
                 f'{ind1}</link>']
     out.append('</robot>')
     return '\n'.join(out) + '\n'
@@ -381,12 +403,14 @@ def build_urdf(body_mass: Optional[float] = None, body_height: Optional[float] =
 def leg_mass_summary(body_mass: Optional[float] = None, body_height: Optional[float] = None,
                      dh: Optional[DHModel] = None,
                      body: Optional[anthropometry.BodyConfig] = None) -> dict:
-    """Masses (kg) of one leg's URDF links and their total, for reports.
+    """
+    Masses (kg) of one leg's URDF links and their total, for reports.
 
     Returns
     -------
     dict
         ``{'links': {suffix: kg}, 'leg_total': kg, 'wearer_leg': kg, 'exo_leg': kg}`` (left leg).
+
     """
     dh = load_dh() if dh is None else dh
     body = anthropometry.load_body() if body is None else body
@@ -407,7 +431,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(args: Optional[Sequence[str]] = None) -> int:
-    """Command line: ``generate_urdf [--mass KG] [--height M] [--out PATH]``.
+    """
+    Command line: ``generate_urdf [--mass KG] [--height M] [--out PATH]``.
 
     Writes the URDF to ``--out`` (default: standard output). Usage errors exit with code 2 and
     one line on standard error; an unreadable configuration or unwritable output exits with 1.
@@ -446,7 +471,8 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         with open(ns.out, 'w', encoding='utf-8') as stream:
             stream.write(text)
     except OSError as exc:
-        print(f'generate_urdf: error: --out: cannot write {ns.out}: {exc.strerror}', file=sys.stderr)
+        print(f'generate_urdf: error: --out: cannot write {ns.out}: {exc.strerror}',
+              file=sys.stderr)
         return 1
     return 0
 

@@ -1,4 +1,5 @@
-"""The effective joint inertia J of the exoskeleton model, without a physics engine.
+"""
+The effective joint inertia J of the exoskeleton model, without a physics engine.
 
 Plain Python + numpy (no ROS, no PyBullet). What a joint "feels" when it accelerates alone is the
 diagonal element ``M_ii(q)`` of the joint-space mass matrix plus the reflected rotor inertia of
@@ -29,9 +30,9 @@ exo_sim nor PyBullet; the passive ankle A/A has no drive (``J_r = 0``).
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Dict, Mapping, Optional, Union
+import xml.etree.ElementTree as ET
 
 import numpy as np
 
@@ -80,7 +81,8 @@ def _origin(elem, where: str):
 def rigid_joint_inertia(urdf_text: Optional[str] = None, *, body_mass: float = 75.0,
                         body_height: float = 1.75,
                         positions: Optional[Mapping[str, float]] = None) -> Dict[str, float]:
-    """Diagonal of the rigid-body joint-space mass matrix, ``M_ii(q)`` (kg m^2), per joint.
+    """
+    Diagonal of the rigid-body joint-space mass matrix, ``M_ii(q)`` (kg m^2), per joint.
 
     Parameters
     ----------
@@ -101,6 +103,7 @@ def rigid_joint_inertia(urdf_text: Optional[str] = None, *, body_mass: float = 7
     ------
     ValueError
         For a malformed URDF, an unknown joint in ``positions`` or a non-finite angle.
+
     """
     if urdf_text is None:
         from .generate_urdf import build_urdf
@@ -198,7 +201,8 @@ def rigid_joint_inertia(urdf_text: Optional[str] = None, *, body_mass: float = 7
 
 
 def reflected_inertia(actuator_config: Union[PathLike, Mapping]) -> Dict[str, float]:
-    """Reflected rotor inertia ``N**2 * J_rotor`` (kg m^2) of every actuated joint's drive.
+    """
+    Reflected rotor inertia ``N**2 * J_rotor`` (kg m^2) of every actuated joint's drive.
 
     Parameters
     ----------
@@ -216,6 +220,7 @@ def reflected_inertia(actuator_config: Union[PathLike, Mapping]) -> Dict[str, fl
     ------
     ValueError
         If the file cannot be read, or a drive or one of the two fields is missing or bad.
+
     """
     if isinstance(actuator_config, Mapping):
         data, label = actuator_config, '<dict>'
@@ -241,7 +246,8 @@ def reflected_inertia(actuator_config: Union[PathLike, Mapping]) -> Dict[str, fl
 def effective_inertia(actuator_config: Union[PathLike, Mapping], *, body_mass: float = 75.0,
                       body_height: float = 1.75, positions: Optional[Mapping[str, float]] = None,
                       urdf_text: Optional[str] = None) -> Dict[str, float]:
-    """Effective inertia J (kg m^2) per joint: ``M_ii(q) + N**2 J_rotor``.
+    """
+    Effective inertia J (kg m^2) per joint: ``M_ii(q) + N**2 J_rotor``.
 
     The same quantity as :meth:`exo_sim.plant.ExoPlant.effective_inertia` of a plant built with
     the same wearer, actuator configuration and initial pose.
@@ -257,6 +263,7 @@ def effective_inertia(actuator_config: Union[PathLike, Mapping], *, body_mass: f
     -------
     dict
         All 12 joints (canonical order) -> J; the passive ankle A/A joints have no drive.
+
     """
     rigid = rigid_joint_inertia(urdf_text, body_mass=body_mass, body_height=body_height,
                                 positions=positions)

@@ -1,4 +1,5 @@
-"""Forward and closed-form inverse kinematics of one exoskeleton leg (modified D-H, numpy/math only).
+"""
+Forward and closed-form inverse kinematics of one exoskeleton leg (modified D-H, numpy/math only).
 
 Conventions are those of ``config/dh.yaml`` (see :mod:`exo_description.model`): Craig's modified
 D-H ``T(i-1 -> i) = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)``, anatomical
@@ -50,7 +51,8 @@ _KNEE_BRANCHES = ('flexed', 'extended')
 
 
 def dh_transform(alpha: float, a: float, theta: float, d: float) -> np.ndarray:
-    """Modified (Craig) D-H transform ``RotX(alpha) TransX(a) RotZ(theta) TransZ(d)``.
+    """
+    Return the modified (Craig) D-H transform ``RotX(alpha) TransX(a) RotZ(theta) TransZ(d)``.
 
     Parameters
     ----------
@@ -61,6 +63,7 @@ def dh_transform(alpha: float, a: float, theta: float, d: float) -> np.ndarray:
     -------
     numpy.ndarray
         4x4 homogeneous transform from frame i to frame i-1.
+
     """
     ca, sa = math.cos(alpha), math.sin(alpha)
     ct, st = math.cos(theta), math.sin(theta)
@@ -83,32 +86,40 @@ def _q5(q, what: str = 'q') -> np.ndarray:
 
 
 def joint_to_theta(leg: LegDH, q) -> np.ndarray:
-    """D-H angles ``theta = sign * q + theta_offset`` for anatomical angles ``q``.
+    """
+    D-H angles ``theta = sign * q + theta_offset`` for anatomical angles ``q``.
 
     Parameters
     ----------
     leg : LegDH
+        One side's geometry.
     q : array_like, shape (5,) or (N, 5)
+        Anatomical angles (rad).
 
     Returns
     -------
     numpy.ndarray, same shape as ``q``
+
     """
     q = np.asarray(q, dtype=float)
     return q * np.asarray(leg.sign) + np.asarray(leg.theta_offset)
 
 
 def theta_to_joint(leg: LegDH, theta) -> np.ndarray:
-    """Anatomical angles for D-H angles ``theta``, wrapped to [-pi, pi).
+    """
+    Anatomical angles for D-H angles ``theta``, wrapped to [-pi, pi).
 
     Parameters
     ----------
     leg : LegDH
+        One side's geometry.
     theta : array_like, shape (5,) or (N, 5)
+        D-H angles (rad).
 
     Returns
     -------
     numpy.ndarray, same shape as ``theta``
+
     """
     theta = np.asarray(theta, dtype=float)
     q = (theta - np.asarray(leg.theta_offset)) * np.asarray(leg.sign)
@@ -120,7 +131,8 @@ def _wrap(x):
 
 
 def forward_kinematics(leg: LegDH, q) -> List[np.ndarray]:
-    """Poses of D-H frames 1..5 of one leg in ``dh_base``.
+    """
+    Poses of D-H frames 1..5 of one leg in ``dh_base``.
 
     Parameters
     ----------
@@ -133,6 +145,7 @@ def forward_kinematics(leg: LegDH, q) -> List[np.ndarray]:
     -------
     list of numpy.ndarray
         Five 4x4 transforms ``T_0i`` (frame i -> dh_base), i = 1..5. Frame 5's origin is the ankle.
+
     """
     q = _q5(q)
     frames = []
@@ -144,33 +157,39 @@ def forward_kinematics(leg: LegDH, q) -> List[np.ndarray]:
 
 
 def ankle_position(leg: LegDH, q) -> np.ndarray:
-    """Ankle position (origin of D-H frame 5) in ``dh_base``.
+    """
+    Ankle position (origin of D-H frame 5) in ``dh_base``.
 
     Parameters
     ----------
     leg : LegDH
+        One side's geometry.
     q : array_like, shape (5,)
         Anatomical angles (rad).
 
     Returns
     -------
     numpy.ndarray, shape (3,)
+
     """
     return forward_kinematics(leg, q)[-1][:3, 3].copy()
 
 
 def ankle_positions(leg: LegDH, q) -> np.ndarray:
-    """Vectorised ankle positions for many configurations (closed form, same result as FK).
+    """
+    Vectorised ankle positions for many configurations (closed form, same result as FK).
 
     Parameters
     ----------
     leg : LegDH
+        One side's geometry.
     q : array_like, shape (N, 5)
         Anatomical angles (rad), one configuration per row.
 
     Returns
     -------
     numpy.ndarray, shape (N, 3)
+
     """
     g = _structure(leg)
     q = np.asarray(q, dtype=float)
@@ -206,7 +225,8 @@ def _structure(leg: LegDH) -> dict:
     if r[3].a <= 0 or r[4].a <= 0:
         bad.append('a3/a4 (segment lengths must be positive)')
     if bad:
-        raise ValueError(f'leg {leg.side}: the closed-form IK needs alpha = (0, -pi/2, -pi/2, 0, 0), '
+        raise ValueError(f'leg {leg.side}: the closed-form IK needs '
+                         'alpha = (0, -pi/2, -pi/2, 0, 0), '
                          f'a2 = 0 and d1 = d3 = d4 = d5 = 0; these differ: {", ".join(bad)}')
     return {'a0': r[0].a, 'a1': r[1].a, 'd2': r[1].d, 'L': r[3].a, 'S': r[4].a}
 
@@ -218,7 +238,8 @@ def _knee(knee: str) -> str:
 
 
 def inverse_kinematics(leg: LegDH, p, q_hip_ei: float = 0.0, knee: str = 'flexed') -> np.ndarray:
-    """Closed-form IK of one leg under the straight-walking constraints.
+    """
+    Closed-form IK of one leg under the straight-walking constraints.
 
     Hip E/I is held at ``q_hip_ei``; hip A/A, hip F/E and knee place the ankle at ``p``; the
     ankle F/E keeps the sole parallel to the ground (``theta3 + theta4 + theta5 = 0``).
@@ -243,6 +264,7 @@ def inverse_kinematics(leg: LegDH, p, q_hip_ei: float = 0.0, knee: str = 'flexed
     ------
     ValueError
         If ``p`` is not 3 finite numbers, ``knee`` is unknown, or the target is out of reach.
+
     """
     g = _structure(leg)
     _knee(knee)
@@ -263,8 +285,9 @@ def inverse_kinematics(leg: LegDH, p, q_hip_ei: float = 0.0, knee: str = 'flexed
     dx = px - g['a0']
     disc = dx * dx + py * py - a_ * a_
     if disc < -_REACH_TOL_M2:
-        raise ValueError(f'p: ankle target {p.tolist()} is out of reach of the {leg.side} leg: its '
-                         f'distance from the hip A/A axis ({math.hypot(dx, py):.4f} m) is below the '
+        raise ValueError(f'p: ankle target {p.tolist()} is out of reach of the {leg.side} leg: '
+                         f'its distance from the hip A/A axis ({math.hypot(dx, py):.4f} m) is '
+                         'below the '
                          f'lateral offset {abs(a_):.4f} m the hip needs')
     b = -math.sqrt(max(disc, 0.0))
     th1 = math.atan2(py, dx) - math.atan2(b, a_)
@@ -295,16 +318,19 @@ def inverse_kinematics(leg: LegDH, p, q_hip_ei: float = 0.0, knee: str = 'flexed
 
 
 def inverse_kinematics_batch(leg: LegDH, p, q_hip_ei=0.0, knee: str = 'flexed') -> np.ndarray:
-    """Vectorised :func:`inverse_kinematics` for many ankle targets.
+    """
+    Vectorised :func:`inverse_kinematics` for many ankle targets.
 
     Parameters
     ----------
     leg : LegDH
+        One side's geometry.
     p : array_like, shape (N, 3)
         Ankle targets in ``dh_base`` (m).
     q_hip_ei : float or array_like of shape (N,), optional
         Anatomical hip E/I angle(s) held (rad); default 0.
     knee : {'flexed', 'extended'}, optional
+        Knee branch, as in :func:`inverse_kinematics`.
 
     Returns
     -------
@@ -315,6 +341,7 @@ def inverse_kinematics_batch(leg: LegDH, p, q_hip_ei=0.0, knee: str = 'flexed') 
     ------
     ValueError
         As :func:`inverse_kinematics`; the message names the first unreachable row.
+
     """
     g = _structure(leg)
     _knee(knee)
@@ -353,8 +380,9 @@ def inverse_kinematics_batch(leg: LegDH, p, q_hip_ei=0.0, knee: str = 'flexed') 
     if bad.size:
         k = int(bad[0])
         raise ValueError(f'p: row {k} ({p[k].tolist()}) is out of reach of the {leg.side} leg: '
-                         f'hip F/E centre to ankle distance {math.hypot(x[k], z[k]):.4f} m is outside '
-                         f'[{abs(big_l - s):.4f}, {big_l + s:.4f}] m ({bad.size} unreachable rows)')
+                         f'hip F/E centre to ankle distance {math.hypot(x[k], z[k]):.4f} m is '
+                         f'outside [{abs(big_l - s):.4f}, {big_l + s:.4f}] m '
+                         f'({bad.size} unreachable rows)')
     c4 = np.clip(c4, -1.0, 1.0)
     th4_abs = np.arccos(c4)
     knee_row = rows[3]

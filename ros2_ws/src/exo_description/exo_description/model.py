@@ -1,4 +1,5 @@
-"""Joint naming contract and loaders for the exoskeleton's geometry and joint ranges.
+"""
+Joint naming contract and loaders for the exoskeleton's geometry and joint ranges.
 
 Plain Python (no ROS). The geometry lives in ``config/dh.yaml`` (modified D-H rows, the mapping
 from anatomical joint angles to D-H angles, the base frame) and the joint ranges of the paper's
@@ -10,8 +11,8 @@ Anatomical angles (what ``/joint_states`` carries) relate to the D-H angles by
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from pathlib import Path
 from typing import Mapping, Optional, Tuple, Union
 
@@ -47,7 +48,8 @@ def _share_file(folder: str, name: str) -> Path:
 
 
 def config_path(name: str) -> Path:
-    """Path of a configuration file of this package.
+    """
+    Path of a configuration file of this package.
 
     Parameters
     ----------
@@ -60,12 +62,14 @@ def config_path(name: str) -> Path:
         ``<share>/exo_description/config/<name>`` of the installed package, located with the
         ament index; the source tree's ``config`` folder next to this module only when the ament
         index does not know the package.
+
     """
     return _share_file('config', name)
 
 
 def urdf_path(name: str = 'exo.urdf') -> Path:
-    """Path of the installed URDF (``<share>/exo_description/urdf/<name>``), as :func:`config_path`.
+    """
+    Path of the installed URDF (``<share>/exo_description/urdf/<name>``), as :func:`config_path`.
 
     Parameters
     ----------
@@ -75,12 +79,13 @@ def urdf_path(name: str = 'exo.urdf') -> Path:
     Returns
     -------
     pathlib.Path
+
     """
     return _share_file('urdf', name)
 
 
 def read_yaml_mapping(path: PathLike) -> dict:
-    """A YAML file's top-level mapping; ValueError naming the file for any problem."""
+    """Read a YAML file's top-level mapping; ValueError naming the file for any problem."""
     path = Path(path)
     try:
         with path.open('r', encoding='utf-8') as stream:
@@ -110,7 +115,8 @@ def finite_number(value, where: str) -> float:
 
 @dataclass(frozen=True)
 class DHRow:
-    """One modified D-H row: ``T = RotX(alpha) TransX(a) RotZ(theta) TransZ(d)``.
+    """
+    One modified D-H row: ``T = RotX(alpha) TransX(a) RotZ(theta) TransZ(d)``.
 
     Attributes
     ----------
@@ -124,6 +130,7 @@ class DHRow:
         D-H angle (rad) at anatomical zero.
     sign : float
         +1 or -1: ``theta_i = sign * q_i + theta_offset``.
+
     """
 
     joint: str
@@ -144,7 +151,8 @@ class DHRow:
 
 @dataclass(frozen=True)
 class LegDH:
-    """Geometry of one leg.
+    """
+    Geometry of one leg.
 
     Attributes
     ----------
@@ -154,6 +162,7 @@ class LegDH:
         D-H joints 1..5 in order (``hip_aa`` .. ``ankle_fe``).
     ankle_aa_sign : float
         +1 or -1: the passive ankle A/A rotates the foot about ``ankle_aa_sign * x5``.
+
     """
 
     side: str
@@ -188,7 +197,8 @@ class LegDH:
 
 @dataclass(frozen=True)
 class BaseFrame:
-    """Placement of the D-H base frame ``dh_base`` in its parent link (``pelvis``).
+    """
+    Placement of the D-H base frame ``dh_base`` in its parent link (``pelvis``).
 
     Attributes
     ----------
@@ -200,6 +210,7 @@ class BaseFrame:
         Origin of ``dh_base`` in the parent frame (m).
     rotation : tuple of tuple of float
         3x3 rotation parent <- dh_base, row-major (its columns are x0, y0, z0).
+
     """
 
     link: str
@@ -210,12 +221,14 @@ class BaseFrame:
 
 @dataclass(frozen=True)
 class DHModel:
-    """The whole geometry: base frame and both legs.
+    """
+    The whole geometry: base frame and both legs.
 
     Attributes
     ----------
     base : BaseFrame
     left, right : LegDH
+
     """
 
     base: BaseFrame
@@ -227,7 +240,7 @@ class DHModel:
         return self.base.link
 
     def leg(self, side: str) -> LegDH:
-        """The :class:`LegDH` of ``side`` (``'left'`` or ``'right'``)."""
+        """Return the :class:`LegDH` of ``side`` (``'left'`` or ``'right'``)."""
         if side == 'left':
             return self.left
         if side == 'right':
@@ -256,7 +269,8 @@ def _sign(value, where: str) -> float:
 
 
 def load_dh(path: Optional[PathLike] = None) -> DHModel:
-    """Load the D-H geometry.
+    """
+    Load the D-H geometry.
 
     Parameters
     ----------
@@ -271,6 +285,7 @@ def load_dh(path: Optional[PathLike] = None) -> DHModel:
     ------
     ValueError
         If the file is missing or malformed (the message names the file and the field).
+
     """
     path = Path(path) if path is not None else config_path('dh.yaml')
     data = read_yaml_mapping(path)
@@ -314,7 +329,8 @@ def load_dh(path: Optional[PathLike] = None) -> DHModel:
         if not isinstance(side_aa, dict):
             raise ValueError(f'{path}: ankle_aa.{side}: expected a mapping with sign')
         legs[side] = LegDH(side=side, rows=tuple(rows),
-                           ankle_aa_sign=_sign(side_aa.get('sign'), f'{path}: ankle_aa.{side}.sign'))
+                           ankle_aa_sign=_sign(side_aa.get('sign'),
+                                               f'{path}: ankle_aa.{side}.sign'))
     return DHModel(base=BaseFrame(link=base_link, parent=parent, xyz=xyz, rotation=rot),
                    left=legs['left'], right=legs['right'])
 
@@ -338,7 +354,8 @@ def _check_rotation(rot, where: str) -> None:
 
 @dataclass(frozen=True)
 class JointLimit:
-    """Range of one joint (same for both sides), anatomical angles in radians.
+    """
+    Range of one joint (same for both sides), anatomical angles in radians.
 
     Attributes
     ----------
@@ -352,6 +369,7 @@ class JointLimit:
         Documented torque limit (N m); 0 for the passive ankle A/A.
     velocity : float
         Documented speed limit (rad/s).
+
     """
 
     joint: str
@@ -365,18 +383,20 @@ class JointLimit:
 
 @dataclass(frozen=True)
 class JointLimits:
-    """Table 1 for all six per-leg joints.
+    """
+    Table 1 for all six per-leg joints.
 
     Attributes
     ----------
     joints : tuple of JointLimit
         In :data:`LEG_JOINTS` order.
+
     """
 
     joints: Tuple[JointLimit, ...]
 
     def get(self, name: str) -> JointLimit:
-        """Limits of ``name``: a per-leg name (``'knee_fe'``) or a full one (``'left_knee_fe'``)."""
+        """Return the limits of ``name``: per-leg (``'knee_fe'``) or full (``'left_knee_fe'``)."""
         base = name
         for side in SIDES:
             if name.startswith(side + '_'):
@@ -391,11 +411,15 @@ class JointLimits:
         return self.get(name)
 
     def as_mapping(self) -> Mapping[str, JointLimit]:
-        """A new dict from full joint name (all 12) to :class:`JointLimit`."""
+        """Return a new dict from full joint name (all 12) to :class:`JointLimit`."""
         return {n: self.get(n) for n in ALL_JOINTS}
 
     def bounds(self, names=ACTUATED_JOINTS, walking: bool = False):
-        """Lower and upper bounds (two tuples, rad) for ``names`` in the given order."""
+        """
+        Return the lower and upper bounds for ``names`` in the given order.
+
+        Two tuples, rad.
+        """
         lims = [self.get(n) for n in names]
         if walking:
             return (tuple(x.walking_lower for x in lims), tuple(x.walking_upper for x in lims))
@@ -403,7 +427,8 @@ class JointLimits:
 
 
 def load_joint_limits(path: Optional[PathLike] = None) -> JointLimits:
-    """Load Table 1 (degrees in the file) as radians.
+    """
+    Load Table 1 (degrees in the file) as radians.
 
     Parameters
     ----------
@@ -418,6 +443,7 @@ def load_joint_limits(path: Optional[PathLike] = None) -> JointLimits:
     ------
     ValueError
         If the file is missing or malformed.
+
     """
     path = Path(path) if path is not None else config_path('joint_limits.yaml')
     data = read_yaml_mapping(path)

@@ -1,4 +1,5 @@
-"""Named scenarios: a gait, a plant (drives) and a gain set, chosen together by one name.
+"""
+Named scenarios: a gait, a plant (drives) and a gain set, chosen together by one name.
 
 Plain Python (no ROS imports; the installed files are found through the ament index). A
 scenario is a YAML file ``config/scenarios/<name>.yaml`` of this package::
@@ -22,8 +23,8 @@ Errors are :class:`ScenarioError` (a ``ValueError``) with a one-line message.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
+import os
 from pathlib import Path
 from typing import Optional, Tuple
 
@@ -57,12 +58,14 @@ def scenario_names() -> Tuple[str, ...]:
 
 
 def package_file(package: str, relative: str) -> Path:
-    """``<share of package>/<relative>`` (the source tree's copy when not installed).
+    """
+    ``<share of package>/<relative>`` (the source tree's copy when not installed).
 
     Raises
     ------
     ScenarioError
         If the package is not installed.
+
     """
     try:
         from ament_index_python.packages import (PackageNotFoundError,
@@ -82,7 +85,7 @@ def package_file(package: str, relative: str) -> Path:
 
 
 def table3_gains_path() -> Path:
-    """The paper's Table 3 gains file, ``exo_control/config/controllers.yaml``."""
+    """Return the paper's Table 3 gains file, ``exo_control/config/controllers.yaml``."""
     return package_file('exo_control', 'config/controllers.yaml')
 
 
@@ -93,7 +96,8 @@ def tuned_gains_path(scenario: str, law: str) -> Path:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A resolved scenario.
+    """
+    A resolved scenario.
 
     Attributes
     ----------
@@ -107,6 +111,7 @@ class Scenario:
         ``table3`` or ``tuned``.
     path : pathlib.Path
         The scenario file.
+
     """
 
     name: str
@@ -117,12 +122,14 @@ class Scenario:
     path: Path
 
     def gains_path(self, law: str) -> Path:
-        """The gains file of ``law`` in this scenario.
+        """
+        Return the gains file of ``law`` in this scenario.
 
         Raises
         ------
         ScenarioError
             If the scenario uses tuned gains and ``law`` has none.
+
         """
         if self.gain_set == 'table3':
             return table3_gains_path()
@@ -147,7 +154,8 @@ def _file_entry(path: Path, key: str, value) -> Path:
 
 
 def load_scenario(name: Optional[str] = None) -> Scenario:
-    """Load an installed scenario by name (default :data:`DEFAULT_SCENARIO`).
+    """
+    Load an installed scenario by name (default :data:`DEFAULT_SCENARIO`).
 
     Parameters
     ----------
@@ -159,6 +167,7 @@ def load_scenario(name: Optional[str] = None) -> Scenario:
     ScenarioError
         For an unknown name, an unreadable or malformed file, or a referenced file that
         does not exist.
+
     """
     name = DEFAULT_SCENARIO if name is None or name == '' else name
     if not isinstance(name, str):
@@ -173,7 +182,7 @@ def load_scenario(name: Optional[str] = None) -> Scenario:
     try:
         doc = read_yaml_mapping(path)
     except ValueError as exc:
-        raise ScenarioError(f"scenario file: {exc}") from None
+        raise ScenarioError(f'scenario file: {exc}') from None
     unknown = [k for k in doc if k not in _KEYS]
     if unknown:
         raise ScenarioError(f'scenario file {path}: unknown key {unknown[0]!r} (known: '
