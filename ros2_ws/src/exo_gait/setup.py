@@ -1,5 +1,5 @@
-import os
 from glob import glob
+import os
 
 from setuptools import find_packages, setup
 
@@ -18,7 +18,8 @@ setup(
     zip_safe=True,
     maintainer='exo team',
     maintainer_email='exo-team@example.com',
-    description='Periodic gait reference (planned ankle path through IK) with the slow-to-fast mode switch of eqs. (25)-(26), and its ROS 2 node',
+    description=('Periodic gait reference (planned ankle path through IK) with the slow-to-fast '
+                 'mode switch of eqs. (25)-(26), and its ROS 2 node'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -1,4 +1,5 @@
-"""Look-ahead chunks of the gait reference, and the buffer that answers "what is q_d at step k".
+"""
+Look-ahead chunks of the gait reference, and the buffer that answers "what is q_d at step k".
 
 Plain Python (no ROS). A chunk holds the reference at ``n`` consecutive steps starting at an
 integer nanosecond stamp; the gait node publishes them ahead of sim time on /gait/reference,
@@ -16,7 +17,8 @@ from typing import Deque, Optional, Sequence, Tuple
 
 @dataclass(frozen=True)
 class Chunk:
-    """The reference at ``len(positions)`` steps from ``start_ns`` every ``step_ns``.
+    """
+    The reference at ``len(positions)`` steps from ``start_ns`` every ``step_ns``.
 
     ``positions[i]``, ``velocities[i]`` and ``accelerations[i]`` are tuples over the chunk's
     joints (``joint_names``).
@@ -49,12 +51,14 @@ class Chunk:
 
 
 class ReferenceBuffer:
-    """The chunks received so far that still cover the future.
+    """
+    The chunks received so far that still cover the future.
 
     Parameters
     ----------
     keep : int
         How many chunks to keep (older ones are dropped first).
+
     """
 
     def __init__(self, keep: int = 64):
@@ -93,8 +97,11 @@ class ReferenceBuffer:
         return None
 
     def lookup(self, stamp_ns: int, column: int) -> Optional[Tuple[float, float, float]]:
-        """``(q_d, qdot_d, qddot_d)`` of joint column ``column`` at ``stamp_ns`` (None if not
-        covered)."""
+        """
+        Return ``(q_d, qdot_d, qddot_d)`` of joint column ``column`` at ``stamp_ns``.
+
+        None if not covered.
+        """
         found = self._find(stamp_ns)
         if found is None:
             return None

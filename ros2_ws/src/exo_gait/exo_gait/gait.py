@@ -1,4 +1,5 @@
-"""Joint references for straight treadmill walking, with the paper's slow-to-fast mode switch.
+"""
+Joint references for straight treadmill walking, with the paper's slow-to-fast mode switch.
 
 Plain Python (no ROS). Two layers:
 
@@ -23,12 +24,12 @@ evaluate the reference at bit-identical instants.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import NamedTuple, Optional, Tuple
 
 from exo_description import kinematics
-from exo_description.model import ACTUATED_JOINTS, SIDES, load_dh, read_yaml_mapping
+from exo_description.model import ACTUATED_JOINTS, load_dh, read_yaml_mapping, SIDES
 from exo_graph.contract import MODES
 
 #: The three gait modes, as published on ``/gait/mode``.
@@ -66,7 +67,8 @@ def _check(name: str, value: float, low: float = -math.inf, high: float = math.i
 
 @dataclass(frozen=True)
 class GaitParameters:
-    """Parameters of the base periodic gait (defaults: the project's slow mode).
+    """
+    Parameters of the base periodic gait (defaults: the project's slow mode).
 
     The defaults were chosen so that every joint stays inside Table 1's *walking range* in
     slow mode with the sole-parallel constraint of eq. (1) (which ties the ankle to
@@ -97,6 +99,7 @@ class GaitParameters:
         Hip abduction and external-rotation set-points held while walking straight, rad.
     phase_offset : tuple of float
         Phase of the (left, right) leg at t = 0, in cycles.
+
     """
 
     speed: float = 0.95
@@ -139,7 +142,7 @@ class GaitParameters:
     @classmethod
     def from_mapping(cls, data) -> 'GaitParameters':
         """Build from a mapping (e.g. ``config/gait.yaml``'s ``gait`` section)."""
-        known = {f for f in cls.__dataclass_fields__}
+        known = set(cls.__dataclass_fields__)
         unknown = sorted(set(data) - known)
         if unknown:
             raise ValueError(f'gait parameters: unknown key(s) {unknown}; known: {sorted(known)}')
@@ -163,7 +166,8 @@ def _quintic(s: float, p0: float, v0: float, p1: float, v1: float) -> float:
 
 
 class BaseGait:
-    """The basic periodic gait ``q_r(t)`` for the 10 actuated joints.
+    """
+    The basic periodic gait ``q_r(t)`` for the 10 actuated joints.
 
     Parameters
     ----------
@@ -172,6 +176,7 @@ class BaseGait:
     dh : mapping, optional
         Leg geometry per side as returned by :func:`exo_description.model.load_dh`
         (default: the package's ``dh.yaml``).
+
     """
 
     def __init__(self, params: Optional[GaitParameters] = None, *, dh=None):
@@ -197,12 +202,14 @@ class BaseGait:
         return per_leg * len(SIDES)
 
     def ankle_offset(self, phase: float) -> Tuple[float, float]:
-        """Ankle position relative to the hip centre at a gait phase (cycles).
+        """
+        Ankle position relative to the hip centre at a gait phase (cycles).
 
         Returns
         -------
         (forward, up) : tuple of float
             Along D-H ``z0`` (forward) and ``y0`` (up), m. Lateral offset is zero.
+
         """
         p = self.params
         phase = phase - math.floor(phase)
@@ -246,13 +253,15 @@ class BaseGait:
 
 
 def transient(t0: float, t: float) -> Tuple[float, float, float]:
-    """The transient function of eq. (26) and its first two time derivatives.
+    """
+    Return the transient function of eq. (26) and its first two time derivatives.
 
     ``trns(T0, t) = (1/2)(1 + sin(pi (t/T0 - 1/2)))`` for ``t <= T0``, else 1.
 
     Returns
     -------
     (value, first derivative, second derivative) : tuple of float
+
     """
     if t >= t0:
         return 1.0, 0.0, 0.0
@@ -265,7 +274,8 @@ def transient(t0: float, t: float) -> Tuple[float, float, float]:
 
 @dataclass(frozen=True)
 class ModeSwitch:
-    """The slow-to-fast switch of eqs. (25)-(26).
+    """
+    The slow-to-fast switch of eqs. (25)-(26).
 
     Attributes
     ----------
@@ -281,6 +291,7 @@ class ModeSwitch:
         ``'printed'`` (default): eq. (25) as printed (the gait freezes at ``Ts`` and position
         alone is blended, so the reference velocity jumps at ``Ts`` and ``Ts + T0``);
         ``'smooth'``: blend the running slow gait into the running fast one, velocity-continuous.
+
     """
 
     switch_time: float
@@ -304,7 +315,8 @@ class ModeSwitch:
 
 
 class GaitReference:
-    """``q_d(t)`` of eq. (25): the base gait, with an optional mode switch.
+    """
+    ``q_d(t)`` of eq. (25): the base gait, with an optional mode switch.
 
     Parameters
     ----------
@@ -312,6 +324,7 @@ class GaitReference:
         The basic periodic gait ``q_r``.
     switch : ModeSwitch, optional
         The slow-to-fast switch; ``None`` walks in slow mode for ever.
+
     """
 
     def __init__(self, base: BaseGait, switch: Optional[ModeSwitch] = None):
@@ -327,7 +340,7 @@ class GaitReference:
             self._frozen = (start, tuple(e - s for e, s in zip(end, start)))
 
     def with_switch(self, switch: Optional[ModeSwitch]) -> 'GaitReference':
-        """A new reference with the same base gait and another switch."""
+        """Return a new reference with the same base gait and another switch."""
         return GaitReference(self.base, switch)
 
     def _scaled(self, q: Tuple[float, ...]) -> Tuple[float, ...]:
@@ -378,13 +391,15 @@ class GaitReference:
 
 
 def load_gait_config(path=None):
-    """Read ``config/gait.yaml`` (default: the installed one).
+    """
+    Read ``config/gait.yaml`` (default: the installed one).
 
     Returns
     -------
     (GaitParameters, dict)
         The base gait's parameters and the switch defaults (``transient``, ``amplitude``,
         ``time_scale``, ``blend``) to pass to :class:`ModeSwitch` with a switch time.
+
     """
     if path is None:
         import os

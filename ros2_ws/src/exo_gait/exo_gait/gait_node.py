@@ -1,4 +1,5 @@
-"""The gait node: look-ahead reference chunks on /gait/reference, the intention-driven switch.
+"""
+The gait node: look-ahead reference chunks on /gait/reference, the intention-driven switch.
 
 ``ros2 run exo_gait gait_node [--ros-args -p switch_at:=4.0]``
 
@@ -25,17 +26,16 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
-from exo_graph import contract
-from exo_graph.contract import STEP_NS
-from exo_graph import qos as graph_qos
-from exo_graph.stamps import stamp_ns_of
 from exo_description.model import ACTUATED_JOINTS
-from exo_graph.runtime import ProcessExit, run_nodes, sim_time_overrides
 from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_gait.chunks import chunk_from_reference
-from exo_gait.gait import BaseGait, GaitReference, ModeSwitch, load_gait_config
+from exo_gait.gait import BaseGait, GaitReference, load_gait_config, ModeSwitch
 from exo_gait.messages import chunk_to_msg
-
+from exo_graph import contract
+from exo_graph import qos as graph_qos
+from exo_graph.contract import STEP_NS
+from exo_graph.runtime import ProcessExit, run_nodes, sim_time_overrides
+from exo_graph.stamps import stamp_ns_of
 
 
 class GaitNode(Node):
@@ -51,7 +51,7 @@ class GaitNode(Node):
             description='chunks published ahead of sim time (look-ahead = chunk_steps * '
                         'lookahead_chunks steps; must stay below 100 ms)'))
         self.declare_parameter('scenario', DEFAULT_SCENARIO, d(
-            description="scenario (rehab | paper): the gait, unless gait_file is set"))
+            description='scenario (rehab | paper): the gait, unless gait_file is set'))
         try:
             self.scenario = load_scenario(self.get_parameter('scenario').value)
         except ValueError as exc:
@@ -136,7 +136,7 @@ class GaitNode(Node):
 
 
 def build_nodes(args, exit_: ProcessExit):
-    """The gait node of this process."""
+    """Build the gait node of this process."""
     return [GaitNode(parameter_overrides=sim_time_overrides(args))]
 
 

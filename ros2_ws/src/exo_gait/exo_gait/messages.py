@@ -1,4 +1,5 @@
-"""/gait/reference chunks as ``trajectory_msgs/msg/JointTrajectory`` (both directions).
+"""
+/gait/reference chunks as ``trajectory_msgs/msg/JointTrajectory`` (both directions).
 
 ``header.stamp`` = the chunk's first sim-time stamp; point ``i`` has
 ``time_from_start = i * step``; positions, velocities and accelerations for the 10 actuated
@@ -20,7 +21,7 @@ def _duration(ns: int) -> Duration:
 
 
 def chunk_to_msg(chunk: Chunk) -> JointTrajectory:
-    """The JointTrajectory of a chunk."""
+    """Build the JointTrajectory of a chunk."""
     msg = JointTrajectory()
     msg.header.stamp = time_msg(chunk.start_ns)
     msg.joint_names = list(chunk.joint_names)
@@ -37,7 +38,7 @@ def chunk_to_msg(chunk: Chunk) -> JointTrajectory:
 
 
 def msg_to_chunk(msg: JointTrajectory) -> Chunk:
-    """The chunk of a JointTrajectory (ValueError if points are not evenly spaced)."""
+    """Read the chunk of a JointTrajectory (ValueError if points are not evenly spaced)."""
     points = msg.points
     if len(points) == 0:
         raise ValueError('reference chunk has no points')
