@@ -1,5 +1,5 @@
-import os
 from glob import glob
+import os
 
 from setuptools import find_packages, setup
 
@@ -18,7 +18,8 @@ setup(
     zip_safe=True,
     maintainer='exo team',
     maintainer_email='exo-team@example.com',
-    description='PyBullet plant of the exoskeleton (fixed pelvis, geared actuator model) and its ROS 2 simulator node',
+    description=('PyBullet plant of the exoskeleton (fixed pelvis, geared actuator model) and its '
+                 'ROS 2 simulator node'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -1,4 +1,5 @@
-"""Geared-drive model of the exoskeleton's actuated joints, and the passive ankle A/A spring-damper.
+"""
+Geared-drive model of the exoskeleton's actuated joints, and the passive ankle A/A spring-damper.
 
 Plain Python + numpy (no ROS, no PyBullet). Every actuated joint is driven by an electric motor
 behind a high-ratio gearbox (harmonic-drive type). Seen from the joint (the gearbox output), such a
@@ -39,6 +40,7 @@ from typing import Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import yaml
+
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, finite_number
 
 PACKAGE = 'exo_sim'
@@ -56,7 +58,8 @@ _PASSIVE_FIELDS = ('stiffness', 'damping', 'rest_angle')
 
 @dataclass(frozen=True)
 class DriveParameters:
-    """Parameters of one geared drive, referred to the joint (gearbox output) unless noted.
+    """
+    Parameters of one geared drive, referred to the joint (gearbox output) unless noted.
 
     Attributes
     ----------
@@ -72,6 +75,7 @@ class DriveParameters:
         Coulomb friction ``F_c`` (N m), >= 0.
     coulomb_velocity : float
         Velocity scale ``v_eps`` (rad/s) of the ``tanh`` smoothing of the Coulomb term, > 0.
+
     """
 
     torque_limit: float
@@ -89,7 +93,8 @@ class DriveParameters:
 
 @dataclass(frozen=True)
 class PassiveParameters:
-    """Spring-damper of a passive joint.
+    """
+    Spring-damper of a passive joint.
 
     Attributes
     ----------
@@ -99,6 +104,7 @@ class PassiveParameters:
         ``c`` (N m s/rad), >= 0.
     rest_angle : float
         Angle (rad) where the spring is relaxed.
+
     """
 
     stiffness: float
@@ -108,7 +114,8 @@ class PassiveParameters:
 
 @dataclass(frozen=True)
 class ActuatorConfig:
-    """Drives of the actuated joints and spring-dampers of the passive joints.
+    """
+    Drives of the actuated joints and spring-dampers of the passive joints.
 
     Attributes
     ----------
@@ -118,6 +125,7 @@ class ActuatorConfig:
         Read-only mapping, passive joint name -> spring-damper, in canonical order.
     source : str
         Where the values came from (a file path, or ``'<dict>'``), for messages.
+
     """
 
     drives: Mapping[str, DriveParameters]
@@ -125,7 +133,7 @@ class ActuatorConfig:
     source: str = '<dict>'
 
     def drive(self, joint: str) -> DriveParameters:
-        """The drive of actuated joint ``joint``; ValueError if there is none."""
+        """Return the drive of actuated joint ``joint``; ValueError if there is none."""
         try:
             return self.drives[joint]
         except KeyError:
@@ -133,7 +141,8 @@ class ActuatorConfig:
 
 
 def default_config_path() -> Path:
-    """Path of the installed default actuator configuration.
+    """
+    Path of the installed default actuator configuration.
 
     Returns
     -------
@@ -141,6 +150,7 @@ def default_config_path() -> Path:
         ``<share>/exo_sim/config/actuators.yaml`` located with the ament index; when the ament
         index does not know ``exo_sim`` (a bare source checkout), the source tree's
         ``config/actuators.yaml`` next to this package.
+
     """
     try:
         from ament_index_python.packages import (PackageNotFoundError,
@@ -199,7 +209,8 @@ def _passive(entry, where: str) -> PassiveParameters:
 
 
 def load_actuator_config(source: Union[None, PathLike, Mapping] = None) -> ActuatorConfig:
-    """Read and check an actuator configuration.
+    """
+    Read and check an actuator configuration.
 
     Parameters
     ----------
@@ -220,6 +231,7 @@ def load_actuator_config(source: Union[None, PathLike, Mapping] = None) -> Actua
     ValueError
         If the file cannot be read or any joint or field is missing, unknown, not a finite number
         or out of range; the message names the source, the joint and the field.
+
     """
     if source is None or isinstance(source, (str, Path)):
         path = Path(source) if source is not None else default_config_path()
@@ -255,7 +267,8 @@ def load_actuator_config(source: Union[None, PathLike, Mapping] = None) -> Actua
 # ----------------------------------------------------------------------------------------------
 
 def saturate(torque, limit) -> np.ndarray:
-    """Saturate torques: ``clip(torque, -limit, limit)`` element-wise.
+    """
+    Saturate torques: ``clip(torque, -limit, limit)`` element-wise.
 
     Parameters
     ----------
@@ -265,13 +278,15 @@ def saturate(torque, limit) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
+
     """
     limit = np.asarray(limit, dtype=float)
     return np.clip(np.asarray(torque, dtype=float), -limit, limit)
 
 
 def friction_torque(qdot, viscous, coulomb, coulomb_velocity) -> np.ndarray:
-    """Drive friction ``b * qdot + F_c * tanh(qdot / v_eps)`` (N m), opposing the motion.
+    """
+    Drive friction ``b * qdot + F_c * tanh(qdot / v_eps)`` (N m), opposing the motion.
 
     Parameters
     ----------
@@ -284,13 +299,15 @@ def friction_torque(qdot, viscous, coulomb, coulomb_velocity) -> np.ndarray:
     -------
     numpy.ndarray
         The friction torque; the torque it exerts on the joint is its negative.
+
     """
     qdot = np.asarray(qdot, dtype=float)
     return viscous * qdot + coulomb * np.tanh(qdot / coulomb_velocity)
 
 
 def friction_slope(qdot, viscous, coulomb, coulomb_velocity) -> np.ndarray:
-    """Derivative of :func:`friction_torque` with respect to ``qdot`` (N m s/rad), >= 0.
+    """
+    Return the derivative of :func:`friction_torque` with respect to ``qdot`` (N m s/rad), >= 0.
 
     ``b + (F_c / v_eps) * (1 - tanh(qdot / v_eps)**2)``: the Jacobian of the friction in the
     plant's Newton solve of its backward-Euler step.
@@ -306,7 +323,8 @@ def passive_torque(q, qdot, stiffness, damping, rest_angle) -> np.ndarray:
 
 
 class DriveBank:
-    """The drives of a list of actuated joints, as read-only arrays (one entry per joint).
+    """
+    The drives of a list of actuated joints, as read-only arrays (one entry per joint).
 
     Parameters
     ----------
@@ -319,6 +337,7 @@ class DriveBank:
     names : tuple of str
     torque_limit, viscous, coulomb, coulomb_velocity, reflected_inertia : numpy.ndarray
         Per-joint values (N m, N m s/rad, N m, rad/s, kg m^2).
+
     """
 
     def __init__(self, config: ActuatorConfig, names: Optional[Sequence[str]] = None):

@@ -1,4 +1,5 @@
-"""The simulator's messages, built in one place.
+"""
+The simulator's messages, built in one place.
 
 Both the ROS simulator node and the in-process experiment build ``/joint_states`` and
 ``/clock`` with these functions, so a bag of either holds the same bytes for the same state.
@@ -21,13 +22,17 @@ JOINT_STATES_FRAME = 'pelvis'
 
 
 def clock_msg(stamp_ns: int) -> Clock:
-    """The ``/clock`` message of a step."""
+    """Build the ``/clock`` message of a step."""
     return Clock(clock=time_msg(stamp_ns))
 
 
 def joint_state_msg(stamp_ns: int, names: Sequence[str], position: Sequence[float],
                     velocity: Sequence[float], effort: Sequence[float]) -> JointState:
-    """The ``/joint_states`` message: all joints, anatomical angles, effort = applied torque."""
+    """
+    Build the ``/joint_states`` message.
+
+    All joints, anatomical angles, effort = applied torque.
+    """
     msg = JointState()
     msg.header.stamp = time_msg(stamp_ns)
     msg.header.frame_id = JOINT_STATES_FRAME

@@ -1,4 +1,5 @@
-"""Measurement noise of the simulated joint sensors (plain numpy, no ROS).
+"""
+Measurement noise of the simulated joint sensors (plain numpy, no ROS).
 
 The simulator adds zero-mean Gaussian noise to the positions and velocities of the actuated
 joints in the ``/joint_states`` it publishes; the plant's true state is not touched. The noise
@@ -29,7 +30,8 @@ def _std(value, name: str) -> float:
 
 
 class MeasurementNoise:
-    """Gaussian noise on the positions and velocities of some joints of a state vector.
+    """
+    Gaussian noise on the positions and velocities of some joints of a state vector.
 
     Parameters
     ----------
@@ -48,6 +50,7 @@ class MeasurementNoise:
     ------
     ValueError
         On a negative or non-finite standard deviation, a bad seed or an unknown joint.
+
     """
 
     def __init__(self, joints: Sequence[str], noisy: Sequence[str], *, q_std: float = 0.0,
@@ -71,7 +74,8 @@ class MeasurementNoise:
 
     def apply(self, q: Sequence[float], qdot: Sequence[float]
               ) -> Tuple[Tuple[float, ...], Tuple[float, ...]]:
-        """The measured state: ``q`` and ``qdot`` with this sample's noise added.
+        """
+        Return the measured state: ``q`` and ``qdot`` with this sample's noise added.
 
         Parameters
         ----------
@@ -83,6 +87,7 @@ class MeasurementNoise:
         (tuple, tuple)
             Noisy positions and velocities (the entries not in ``noisy`` unchanged); the
             inputs themselves when :attr:`active` is False.
+
         """
         if len(q) != self._size or len(qdot) != self._size:
             raise ValueError(f'q, qdot: expected {self._size} values each, got {len(q)} '

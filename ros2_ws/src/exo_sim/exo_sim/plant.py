@@ -1,4 +1,5 @@
-"""The exoskeleton plant: both legs in PyBullet, pelvis fixed, geared drives on the actuated joints.
+"""
+The exoskeleton plant: both legs in PyBullet, pelvis fixed, geared drives on the actuated joints.
 
 Plain Python (PyBullet + numpy, no ROS): :class:`ExoPlant` owns one PyBullet physics client in
 ``DIRECT`` mode, so several plants can coexist in one process without sharing state.
@@ -64,19 +65,18 @@ extra PyBullet calls are the cost of the exact armature.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 import os
-import tempfile
-from dataclasses import dataclass
 from pathlib import Path
+import tempfile
 from typing import Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import pybullet as pb
-from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
 
-from exo_sim.actuators import (PASSIVE_JOINTS, ActuatorConfig, DriveBank,
-                               load_actuator_config)
+from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
+from exo_sim.actuators import ActuatorConfig, DriveBank, load_actuator_config, PASSIVE_JOINTS
 
 #: Link fixed to the world.
 ROOT_LINK = 'pelvis'
@@ -89,7 +89,8 @@ _NEWTON_MAX_ITER = 30
 
 @dataclass(frozen=True)
 class PlantState:
-    """Joint state of the plant, all 12 joints in canonical order (:data:`ALL_JOINTS`).
+    """
+    Joint state of the plant, all 12 joints in canonical order (:data:`ALL_JOINTS`).
 
     Attributes
     ----------
@@ -105,6 +106,7 @@ class PlantState:
         A/A, the spring-damper torque ``-k (q_prev - q_rest) - c qdot``, ``q_prev`` the angle at
         the start of the step. Before the first step: 0 for the actuated joints, the spring
         torque at the initial angle for the passive ones.
+
     """
 
     q: Tuple[float, ...]
@@ -123,7 +125,8 @@ def _positive(value, name: str, *, allow_zero: bool = False) -> float:
 
 
 class ExoPlant:
-    """Both legs of the exoskeleton as a torque-controlled PyBullet plant with geared drives.
+    """
+    Both legs of the exoskeleton as a torque-controlled PyBullet plant with geared drives.
 
     Parameters (keyword-only)
     -------------------------
@@ -153,6 +156,7 @@ class ExoPlant:
         On any bad argument (the message names it), including a URDF PyBullet cannot load.
     RuntimeError
         If PyBullet cannot open a physics client.
+
     """
 
     def __init__(self, *, body_mass: float = 75.0, body_height: float = 1.75,
@@ -326,7 +330,7 @@ class ExoPlant:
 
     @property
     def actuated_names(self) -> Tuple[str, ...]:
-        """The 10 actuated joints, canonical order (the order of :meth:`step`'s torques)."""
+        """Return the 10 actuated joints, canonical order (the order of :meth:`step`'s torques)."""
         return ACTUATED_JOINTS
 
     @property
@@ -336,17 +340,17 @@ class ExoPlant:
 
     @property
     def step_count(self) -> int:
-        """Number of :meth:`step` calls so far."""
+        """Return the number of :meth:`step` calls so far."""
         return self._step_count
 
     @property
     def time(self) -> float:
-        """Simulated time (s): ``step_count * dt``."""
+        """Return the simulated time in s: ``step_count * dt``."""
         return self._step_count * self._dt
 
     @property
     def actuators(self) -> ActuatorConfig:
-        """The actuator configuration in use."""
+        """Return the actuator configuration in use."""
         return self._config
 
     @property
@@ -361,13 +365,17 @@ class ExoPlant:
 
     @property
     def client_id(self) -> int:
-        """PyBullet physics client of this plant (for inspection; do not step it directly)."""
+        """
+        Return the PyBullet physics client of this plant.
+
+        For inspection; do not step it directly.
+        """
         self._require_open()
         return self._cid
 
     @property
     def body_id(self) -> int:
-        """PyBullet body id of the exoskeleton in :attr:`client_id`."""
+        """Return the PyBullet body id of the exoskeleton in :attr:`client_id`."""
         self._require_open()
         return self._body
 
@@ -431,7 +439,8 @@ class ExoPlant:
         return tau
 
     def step(self, torques: Union[Sequence[float], Mapping[str, float]]) -> Tuple[float, ...]:
-        """Apply joint torques for one time step and advance the simulation by ``dt``.
+        """
+        Apply joint torques for one time step and advance the simulation by ``dt``.
 
         Parameters
         ----------
@@ -453,6 +462,7 @@ class ExoPlant:
             unknown or passive.
         RuntimeError
             If the plant is closed.
+
         """
         self._require_open()
         sat = np.clip(self._parse_torques(torques), -self._limit, self._limit)
@@ -490,7 +500,8 @@ class ExoPlant:
         return float(np.sum(0.5 * self._b * v * v + self._fc * self._veps * logcosh))
 
     def _solve_backward_euler(self, a_mat: np.ndarray, rhs: np.ndarray, v0: np.ndarray):
-        """Solve ``a_mat @ qdd + f(v0 + dt qdd) = rhs`` for the acceleration ``qdd``.
+        """
+        Solve ``a_mat @ qdd + f(v0 + dt qdd) = rhs`` for the acceleration ``qdd``.
 
         ``f`` (friction and passive damping) is monotone, so this is the minimisation of the
         strictly convex incremental potential ``0.5 qdd.A.qdd - rhs.qdd + sum F(v0 + dt qdd)/dt``
@@ -539,19 +550,25 @@ class ExoPlant:
         return qdd, f
 
     def state(self) -> PlantState:
-        """Current joint state (all 12 joints, canonical order); see :class:`PlantState`."""
+        """
+        Return the current joint state; see :class:`PlantState`.
+
+        All 12 joints, canonical order.
+        """
         self._require_open()
         return PlantState(q=tuple(self._q.tolist()), qdot=tuple(self._qd.tolist()),
                           effort=tuple(self._effort.tolist()))
 
     def mass_matrix(self) -> np.ndarray:
-        """Joint-space mass matrix (12x12, canonical order) at the current configuration.
+        """
+        Joint-space mass matrix (12x12, canonical order) at the current configuration.
 
         Returns
         -------
         numpy.ndarray
             ``M(q) + diag(J_r)``: PyBullet's rigid-body mass matrix plus the reflected rotor
             inertias (0 for the passive joints). The two legs are decoupled (fixed pelvis).
+
         """
         self._require_open()
         m, _ = self._rigid_terms(self._q, None)
@@ -559,7 +576,8 @@ class ExoPlant:
         return m
 
     def effective_inertia(self, joint: str) -> float:
-        """Inertia (kg m^2) felt by one joint at the current configuration.
+        """
+        Inertia (kg m^2) felt by one joint at the current configuration.
 
         Parameters
         ----------
@@ -578,6 +596,7 @@ class ExoPlant:
         ------
         ValueError
             If ``joint`` is not one of the 12 joints.
+
         """
         self._require_open()
         if joint not in ALL_JOINTS:
@@ -588,7 +607,8 @@ class ExoPlant:
 
     def link_pose(self, link: str) -> Tuple[Tuple[float, float, float],
                                             Tuple[float, float, float, float]]:
-        """World pose of a URDF link frame at the current configuration.
+        """
+        World pose of a URDF link frame at the current configuration.
 
         Parameters
         ----------
@@ -605,6 +625,7 @@ class ExoPlant:
         ------
         ValueError
             If the URDF has no such link.
+
         """
         self._require_open()
         idx = self._link_index.get(link)

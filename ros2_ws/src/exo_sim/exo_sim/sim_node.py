@@ -1,4 +1,5 @@
-"""The simulator node: the PyBullet plant of :mod:`exo_sim.plant` on the ROS graph.
+"""
+The simulator node: the PyBullet plant of :mod:`exo_sim.plant` on the ROS graph.
 
 ``ros2 run exo_sim sim_node [--ros-args -p mode:=lockstep -p duration:=8.0]``
 
@@ -51,14 +52,14 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from exo_graph import contract
-from exo_graph.contract import STEP_NS
-from exo_graph import qos as graph_qos
-from exo_graph.stamps import stamp_ns_of
-from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
-from exo_graph.runtime import ProcessExit, run_nodes
+from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_gait.messages import msg_to_chunk
+from exo_graph import contract
+from exo_graph import qos as graph_qos
+from exo_graph.contract import STEP_NS
+from exo_graph.runtime import ProcessExit, run_nodes
+from exo_graph.stamps import stamp_ns_of
 from exo_sim.messages import clock_msg, joint_state_msg, time_msg
 from exo_sim.noise import MeasurementNoise
 from exo_sim.stepping import (LockstepStepper, Offer, RealtimeStepper, SlowStep, Stall)
@@ -80,7 +81,8 @@ def _float_param(node: Node, name: str, default: float, description: str) -> flo
 
 
 class SimNode(Node):
-    """Thin adapter: parameters, graph I/O and timers around a stepper of :mod:`exo_sim.stepping`.
+    """
+    Thin adapter: parameters, graph I/O and timers around a stepper of :mod:`exo_sim.stepping`.
 
     The mode is chosen once, in the constructor: :class:`_Lockstep` (a step advances from the
     callbacks that complete it; the watchdog timer reports slow steps and stalls) or
@@ -97,7 +99,8 @@ class SimNode(Node):
         self.mode = self.get_parameter('mode').value
         if self.mode not in MODES:
             raise ValueError(f'parameter mode: {self.mode!r} is not one of {", ".join(MODES)}')
-        self.duration = _float_param(self, 'duration', 0.0, 'sim seconds to run (0: until stopped)')
+        self.duration = _float_param(self, 'duration', 0.0,
+                                     'sim seconds to run (0: until stopped)')
         if self.duration < 0:
             raise ValueError(f'parameter duration: must be >= 0, got {self.duration}')
         self.declare_parameter('joints', list(ACTUATED_JOINTS), d(
@@ -110,7 +113,7 @@ class SimNode(Node):
         self.body_mass = _float_param(self, 'body_mass', 75.0, "wearer's mass, kg")
         self.body_height = _float_param(self, 'body_height', 1.75, "wearer's height, m")
         self.declare_parameter('scenario', DEFAULT_SCENARIO, d(
-            description="scenario (rehab | paper): the drives, unless actuator_config is set"))
+            description='scenario (rehab | paper): the drives, unless actuator_config is set'))
         try:
             self.scenario = load_scenario(self.get_parameter('scenario').value)
         except ValueError as exc:
@@ -185,7 +188,7 @@ class SimNode(Node):
 
     @property
     def k(self) -> int:
-        """The current step (state k is the next or last one published)."""
+        """Return the current step (state k is the next or last one published)."""
         return self.stepper.k
 
     # ------------------------------------------------------------------ start-up
@@ -221,8 +224,11 @@ class SimNode(Node):
 
     # ------------------------------------------------------------------ I/O
     def publish_state(self) -> None:
-        """Publish state k (the stepper's observation: noise applied) on /clock and
-        /joint_states."""
+        """
+        Publish state k on /clock and /joint_states.
+
+        The state is the stepper's observation: noise applied.
+        """
         obs = self.stepper.observe()
         self.clock_pub.publish(clock_msg(obs.stamp_ns))
         self.state_pub.publish(joint_state_msg(obs.stamp_ns, ALL_JOINTS, obs.q, obs.qdot,
@@ -267,8 +273,11 @@ class SimNode(Node):
 
     # ------------------------------------------------------------------ end
     def finish(self) -> None:
-        """The run is complete: log it, let the mode add its last word, exit 0 after the
-        linger."""
+        """
+        Finish the complete run.
+
+        Log it, let the mode add its last word, exit 0 after the linger.
+        """
         self.get_logger().info(f'run complete: {self.k} steps ({self.k * STEP_NS / 1e9:.3f} s '
                                f'of sim time)')
         self._mode.on_finish()
@@ -285,7 +294,7 @@ class SimNode(Node):
         self._exit.request(code)
 
     def status_values(self) -> Dict[str, float]:
-        """The realtime counters (also the /sim/status key-values); lockstep: none."""
+        """Return the realtime counters (also the /sim/status key-values); lockstep: none."""
         return self._mode.status_values()
 
     def report(self) -> None:
@@ -434,7 +443,7 @@ class _Realtime:
 
 
 def build_nodes(args, exit_: ProcessExit):
-    """The simulator node of this process."""
+    """Build the simulator node of this process."""
     return [SimNode(exit_=exit_)]
 
 

@@ -1,4 +1,5 @@
-"""The simulator's two steppers, plain Python (no ROS, no clock of their own).
+"""
+The simulator's two steppers, plain Python (no ROS, no clock of their own).
 
 Both drive a plant (:class:`exo_sim.plant.ExoPlant` or anything with its ``state()`` and
 ``step(torques)``) and apply the measurement noise (:class:`exo_sim.noise.MeasurementNoise`, or
@@ -24,10 +25,10 @@ are integer nanoseconds of sim time, step ``k`` at ``k * step_ns``. The node
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import enum
 import math
 import threading
-from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from exo_description.model import ACTUATED_JOINTS
@@ -102,8 +103,12 @@ class Offer(enum.Enum):
 
 @dataclass(frozen=True)
 class Advanced:
-    """Step ``step`` was applied; ``after_wait``: it had been reported slow; ``last``: the run
-    is complete (``total_steps`` reached, the stepper has finished)."""
+    """
+    Step ``step`` was applied.
+
+    ``after_wait``: it had been reported slow; ``last``: the run is complete (``total_steps``
+    reached, the stepper has finished).
+    """
 
     step: int
     after_wait: bool
@@ -112,9 +117,12 @@ class Advanced:
 
 @dataclass(frozen=True)
 class SlowStep:
-    """Step ``step`` has waited ``waited`` s (> step_timeout); ``missing``: the joints whose
-    command has not arrived (empty: the reference does not cover the next step);
-    ``slow_steps``: the slow steps so far, this one included."""
+    """
+    Step ``step`` has waited ``waited`` s (> step_timeout).
+
+    ``missing``: the joints whose command has not arrived (empty: the reference does not cover the
+    next step); ``slow_steps``: the slow steps so far, this one included.
+    """
 
     step: int
     waited: float
@@ -132,7 +140,8 @@ class Stall:
 
 
 class LockstepStepper(_Stepper):
-    """Deterministic stepping: step ``k`` waits for every expected command and the reference.
+    """
+    Deterministic stepping: step ``k`` waits for every expected command and the reference.
 
     Parameters
     ----------
@@ -145,6 +154,7 @@ class LockstepStepper(_Stepper):
         Wall seconds a step may wait before it is reported slow, and before the run stalls.
     joints : sequence of str
         The plant's actuated joints, in the order ``plant.step`` takes torques.
+
     """
 
     def __init__(self, expected: Sequence[str], noise=None, *, total_steps: int = 0,
@@ -167,12 +177,12 @@ class LockstepStepper(_Stepper):
         self._wait_started = now
 
     def cover(self, end_ns: int) -> None:
-        """The reference is known up to (excluding) ``end_ns``."""
+        """Record that the reference is known up to (excluding) ``end_ns``."""
         if self.covered_ns is None or end_ns > self.covered_ns:
             self.covered_ns = end_ns
 
     def offer(self, joint: str, stamp_ns: int, effort: float) -> Offer:
-        """A command for ``joint`` answering the state stamped ``stamp_ns``."""
+        """Offer a command for ``joint`` answering the state stamped ``stamp_ns``."""
         if not self.started or joint not in self.expected:
             return Offer.IGNORED
         if stamp_ns != self.stamp_ns:
@@ -184,7 +194,7 @@ class LockstepStepper(_Stepper):
         return verdict
 
     def missing(self) -> Tuple[str, ...]:
-        """The expected joints whose command for step ``k`` has not been accepted yet."""
+        """Return the expected joints whose command for step ``k`` has not been accepted yet."""
         return tuple(j for j in self.expected if j not in self.commands)
 
     def _last(self) -> bool:
@@ -214,8 +224,12 @@ class LockstepStepper(_Stepper):
         return done
 
     def check(self, now: float) -> List[object]:
-        """The step timeout and stall bookkeeping at ``now``: a :class:`SlowStep` (once per
-        step) and/or a :class:`Stall` (the stepper finishes); empty when all is well."""
+        """
+        Check the step timeout and stall bookkeeping at ``now``.
+
+        Returns a :class:`SlowStep` (once per step) and/or a :class:`Stall` (the stepper finishes);
+        empty when all is well.
+        """
         if not self.started or self.finished or self._wait_started is None:
             return []
         events: List[object] = []
@@ -232,7 +246,8 @@ class LockstepStepper(_Stepper):
 
 # ---------------------------------------------------------------------------- realtime
 class JitterStats:
-    """Running statistics of the step-start lateness (us): count, mean, std, max.
+    """
+    Running statistics of the step-start lateness (us): count, mean, std, max.
 
     :meth:`figures` gives the ``/sim/status`` entries; more figures (e.g. percentiles) belong
     here, next to the samples' running sums.
@@ -259,7 +274,8 @@ class JitterStats:
 
 
 class RealtimeStepper(_Stepper):
-    """The 1 kHz wall-clock schedule's bookkeeping (the caller waits and reads the clock).
+    """
+    The 1 kHz wall-clock schedule's bookkeeping (the caller waits and reads the clock).
 
     Per step: the caller waits until :meth:`deadline`, publishes :meth:`observe` and calls
     :meth:`step` with the step's actual start time; the returned flag says whether the status
@@ -277,6 +293,7 @@ class RealtimeStepper(_Stepper):
         Steps of the run (0: until stopped).
     status_period : float
         Wall seconds between two status publications.
+
     """
 
     def __init__(self, expected: Sequence[str], noise=None, *, command_timeout_ns: int,
@@ -294,7 +311,7 @@ class RealtimeStepper(_Stepper):
         self.late_commands = 0
         self.jitter = JitterStats()
         #: steps with zero torque because the command was missing, stale or non-finite
-        self.safe_off_steps: Dict[str, int] = {j: 0 for j in self.expected}
+        self.safe_off_steps: Dict[str, int] = dict.fromkeys(self.expected, 0)
         self._t0: Optional[float] = None
         self._prev_start: Optional[float] = None
         self._last_status: Optional[float] = None
@@ -311,9 +328,12 @@ class RealtimeStepper(_Stepper):
         return self._t0 + self.k * self.dt
 
     def command(self, joint: str, stamp_ns: int, effort: float) -> None:
-        """A command for ``joint`` answering the state stamped ``stamp_ns`` (zero-order held
-        until a newer one arrives). Counted late when it answers a state older than the one
-        before the current step."""
+        """
+        Take a command for ``joint`` answering the state stamped ``stamp_ns``.
+
+        It is zero-order held until a newer one arrives. Counted late when it answers a state older
+        than the one before the current step.
+        """
         with self._lock:
             if self.started and stamp_ns < self.stamp_ns - self.step_ns:
                 self.late_commands += 1
@@ -322,7 +342,11 @@ class RealtimeStepper(_Stepper):
                 self.latest[joint] = (effort, stamp_ns)
 
     def torques(self) -> List[float]:
-        """Step ``k``'s torques (``joints`` order), counting safe torque off per expected joint."""
+        """
+        Return step ``k``'s torques in ``joints`` order.
+
+        Safe torque off is counted per expected joint.
+        """
         stamp = self.stamp_ns
         taus = []
         with self._lock:
@@ -338,7 +362,8 @@ class RealtimeStepper(_Stepper):
         return taus
 
     def step(self, start: float) -> bool:
-        """Apply step ``k``, which started at ``start``; whether the status is due now.
+        """
+        Apply step ``k``, which started at ``start``; whether the status is due now.
 
         The jitter is ``start`` minus the deadline; a gap of more than two periods since the
         previous step's start is an overrun. After the last step (``total_steps``) the stepper
@@ -359,7 +384,7 @@ class RealtimeStepper(_Stepper):
         return False
 
     def status_values(self) -> Dict[str, float]:
-        """The counters published on ``/sim/status`` and logged at exit, in this order."""
+        """Return the counters published on ``/sim/status`` and logged at exit, in this order."""
         out: Dict[str, float] = {'steps': self.steps, 'overruns': self.overruns,
                                  'late_commands': self.late_commands}
         out.update(self.jitter.figures())
