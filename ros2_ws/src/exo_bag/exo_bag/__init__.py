@@ -1,4 +1,5 @@
-"""exo_bag: rosbag2-compatible MCAP bags (ROS 2 Jazzy), the recorder, the player and ``ros2 bag``.
+"""
+exo_bag: rosbag2-compatible MCAP bags (ROS 2 Jazzy), the recorder, the player and ``ros2 bag``.
 
 Modules (storage, API and command line kept apart as in rosbag2):
 
@@ -22,9 +23,9 @@ from exo_bag.errors import BagError
 from exo_bag.info import format_info
 from exo_bag.interfaces import message_class, message_definition, type_hash, type_name_of
 from exo_bag.qos_yaml import qos_from_yaml, qos_profiles_yaml
-from exo_bag.reader import BagMessage, BagReader, TopicInfo, open_bag
-from exo_bag.recovery import RecoverStats, recover
+from exo_bag.reader import BagMessage, BagReader, open_bag, TopicInfo
 from exo_bag.records import COMPRESSIONS
+from exo_bag.recovery import recover, RecoverStats
 from exo_bag.writer import BagWriter, check_output
 
 __all__ = [

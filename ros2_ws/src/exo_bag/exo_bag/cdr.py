@@ -1,4 +1,5 @@
-"""Wire-exact CDR: a serialized message as a subscriber in another process receives it.
+"""
+Wire-exact CDR: a serialized message as a subscriber in another process receives it.
 
 rclpy's ``serialize_message`` leaves junk in alignment padding and after the end; a recorder in
 another process receives exact CDR zero-padded to 4 bytes. :meth:`exo_bag.BagWriter.write_message`
@@ -40,7 +41,7 @@ def cdr_plan(cls, depth: int = 0) -> tuple:
             plan.append((_STR_SEQ, 0, 0) if is_seq else (_STR, 0, count))
         elif isinstance(element, d.NamespacedType):
             sub = cdr_plan(message_class('/'.join(element.namespaces + [element.name])),
-                            depth + 1)
+                           depth + 1)
             plan.append((_NESTED_SEQ, sub, 0) if is_seq else (_NESTED, sub, count))
         else:
             raise ValueError(f'unsupported field type {element!r}')
@@ -100,7 +101,8 @@ def cdr_walk(plan, buf, pos: int, u32, max_align: int, fix) -> int:
 
 
 def normalized(data: bytes, plan, compiled=None) -> bytes:
-    """``data`` as a subscriber in another process receives it from Fast DDS.
+    """
+    Return ``data`` as a subscriber in another process receives it from Fast DDS.
 
     That is: cut to the exact CDR length, alignment padding zeroed, then zero-padded to a
     multiple of 4 bytes (the RTPS serialized payload; the encapsulation options stay 0).
@@ -134,7 +136,10 @@ _ZEROS = bytes(8)
 
 
 def compile_walker(plan):
-    """A straight-line Python function doing what :func:`cdr_walk` does, for CDR (align <= 8).
+    """
+    Build a straight-line Python function doing what :func:`cdr_walk` does, for CDR.
+
+    The generated function handles CDR with alignment <= 8.
 
     The position is tracked at generation time as a residue modulo a power of two, so padding
     that is known in advance (most of a message's fields) costs nothing at run time.

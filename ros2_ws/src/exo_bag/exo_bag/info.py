@@ -22,7 +22,11 @@ def _format_stamp(ns: int) -> str:
 
 
 def format_info(reader: BagReader) -> str:
-    """The bag summary as ``ros2 bag info`` prints it (rosbag2's ``format_bag_meta_data``)."""
+    """
+    Format the bag summary as ``ros2 bag info`` prints it.
+
+    As rosbag2's ``format_bag_meta_data`` does.
+    """
     pad = ' ' * 19
     files = reader.files or ['']
     duration_ms = (reader.end_ns - reader.start_ns) // 1_000_000 if reader.message_count else 0

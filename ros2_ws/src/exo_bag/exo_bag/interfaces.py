@@ -1,4 +1,5 @@
-"""ROS interface types as rosbag2 stores them: names, classes, ``ros2msg`` definitions, hashes.
+"""
+ROS interface types as rosbag2 stores them: names, classes, ``ros2msg`` definitions, hashes.
 
 What the writer puts into Schema records and channel metadata (the algorithm of rosbag2_cpp's
 ``LocalMessageDefinitionSource``, ``.idl`` fallback included); the reader and the player use
@@ -50,7 +51,7 @@ def type_name_of(msg_or_class) -> str:
 
 
 def message_class(type_name: str):
-    """The generated Python class of ``type_name`` (``pkg/msg/Type`` or ``pkg/Type``)."""
+    """Return the generated Python class of ``type_name`` (``pkg/msg/Type`` or ``pkg/Type``)."""
     pkg, namespace, name = split_type(type_name)
     try:
         module = importlib.import_module(f'{pkg}.{namespace}')
@@ -149,7 +150,8 @@ def definition_with_encoding(type_name: str) -> Tuple[str, str]:
 
 
 def message_definition(type_name: str) -> str:
-    """The complete ``ros2msg`` definition of ``type_name`` as rosbag2 Jazzy stores it.
+    """
+    Return the complete ``ros2msg`` definition of ``type_name`` as rosbag2 Jazzy stores it.
 
     Parameters
     ----------
@@ -166,6 +168,7 @@ def message_definition(type_name: str) -> str:
     ------
     BagError
         If the type or one of its dependencies has no installed ``.msg`` file.
+
     """
     encoding, text = definition_with_encoding(type_name)
     if encoding != 'ros2msg':
@@ -174,7 +177,8 @@ def message_definition(type_name: str) -> str:
 
 
 def type_hash(type_name: str) -> Optional[str]:
-    """The ``RIHS01_...`` type description hash of an installed type, or None if not found.
+    """
+    Return the ``RIHS01_...`` type description hash of an installed type, or None if not found.
 
     Read from the type description (``share/<pkg>/msg/<Type>.json``) that rosidl generates
     along with the type support; it is the hash DDS discovery reports for that type.

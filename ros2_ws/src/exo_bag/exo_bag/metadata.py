@@ -1,4 +1,5 @@
-"""rosbag2's BagMetadata: ``metadata.yaml`` (and the ``rosbag2`` MCAP metadata record) and bag folders.
+"""
+rosbag2's BagMetadata (``metadata.yaml``, the ``rosbag2`` MCAP metadata record) and bag folders.
 
 The writer stores the same mapping twice, as rosbag2 Jazzy does: in the file's ``rosbag2``
 Metadata record (``serialized_metadata``) and, for a bag folder, in ``metadata.yaml`` under
@@ -38,8 +39,9 @@ def _scalar(value: str) -> str:
 
 
 def bag_metadata_lines(*, files, start_ns, end_ns, count, channels, qos_of,
-                        custom_data=None) -> List[str]:
-    """Lines of rosbag2's BagMetadata mapping (top level, no ``rosbag2_bagfile_information``).
+                       custom_data=None) -> List[str]:
+    """
+    Lines of rosbag2's BagMetadata mapping (top level, no ``rosbag2_bagfile_information``).
 
     ``custom_data`` is rosbag2's string-to-string map of user metadata (e.g. the scenario).
     """

@@ -1,4 +1,5 @@
-"""Play a rosbag2 MCAP bag back onto the graph: ``ros2 run exo_bag player BAG [options]``.
+"""
+Play a rosbag2 MCAP bag back onto the graph: ``ros2 run exo_bag player BAG [options]``.
 
 ``ros2 bag play`` runs the same code (:mod:`exo_bag.verb` builds its options with
 :func:`add_play_arguments` and calls :func:`run`).
@@ -50,7 +51,8 @@ def _same_compatibility(profiles: List[QoSProfile]) -> bool:
 
 
 def playback_qos(profiles: Sequence[QoSProfile]) -> QoSProfile:
-    """The publisher QoS for a topic recorded with ``profiles`` (rosbag2's adaptation).
+    """
+    Return the publisher QoS for a topic recorded with ``profiles`` (rosbag2's adaptation).
 
     If all recorded publishers offered the same compatibility-relevant policies, those are
     used (unknown or system-default values replaced by :data:`PLAY_QOS`'s); else
@@ -179,8 +181,12 @@ class Playback:
 
 
 def add_play_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the player's options to ``parser``: the one definition of them, used by
-    :func:`main` and by ``ros2 bag play`` (:mod:`exo_bag.verb`)."""
+    """
+    Add the player's options to ``parser``.
+
+    This is the one definition of them, used by :func:`main` and by ``ros2 bag play``
+    (:mod:`exo_bag.verb`).
+    """
     parser.add_argument('bag', metavar='BAG', help='bag folder or .mcap file')
     parser.add_argument('-r', '--rate', type=float, default=1.0, help='playback rate factor')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', help='play only these topics')

@@ -58,7 +58,8 @@ def _qos_block(profiles, indent: int) -> List[str]:
 
 
 def qos_profiles_yaml(profiles) -> str:
-    """The ``offered_qos_profiles`` string rosbag2 Jazzy writes for a list of QoS profiles.
+    """
+    Return the ``offered_qos_profiles`` string rosbag2 Jazzy writes for a list of QoS profiles.
 
     Parameters
     ----------
@@ -69,6 +70,7 @@ def qos_profiles_yaml(profiles) -> str:
     -------
     str
         yaml-cpp's dump of the sequence (no trailing newline), ``[]`` when empty.
+
     """
     lines = _qos_block(list(profiles), 0)
     return '\n'.join(lines) if lines else '[]'
@@ -110,7 +112,8 @@ def qos_dicts(text) -> List[dict]:
 
 
 def qos_from_yaml(text) -> list:
-    """Parse rosbag2's ``offered_qos_profiles`` (version 9 strings or version 8 integers).
+    """
+    Parse rosbag2's ``offered_qos_profiles`` (version 9 strings or version 8 integers).
 
     Parameters
     ----------
@@ -126,6 +129,7 @@ def qos_from_yaml(text) -> list:
     ------
     BagError
         If the text is not a list of QoS profiles.
+
     """
     from rclpy.duration import Duration
     from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,

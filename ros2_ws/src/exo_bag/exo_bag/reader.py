@@ -1,4 +1,5 @@
-"""Read rosbag2 MCAP bags (bag folders and bare ``.mcap`` files) through the ``mcap`` library.
+"""
+Read rosbag2 MCAP bags (bag folders and bare ``.mcap`` files) through the ``mcap`` library.
 
 Each file is opened with ``mcap``'s :class:`~mcap.reader.SeekingReader`: header and profile, the
 summary (schemas, channels, statistics, chunk indexes), the ``rosbag2`` metadata record; files
@@ -10,7 +11,8 @@ The messages of a chunk are taken out of the chunk record by
 :func:`exo_bag.records.chunk_messages` instead of the library's ``breakup_chunk`` /
 ``iter_messages``: on the 8 s experiment bag, which ``report`` and ``replay`` read whole,
 ``benchmarks/bench_bag.py`` measures the library's chunk decoding at 3x and its ``iter_messages``
-at 6x the time per message of this reader (``benchmarks/README.md``). Decoding is ``rclpy.serialization``'s (:meth:`BagReader.decoded`).
+at 6x the time per message of this reader (``benchmarks/README.md``). Decoding is
+``rclpy.serialization``'s (:meth:`BagReader.decoded`).
 
 Every error is a :class:`~exo_bag.errors.BagError` of one line naming the file.
 """
@@ -18,20 +20,19 @@ Every error is a :class:`~exo_bag.errors.BagError` of one line naming the file.
 import heapq
 import os
 import struct
-import zlib
 from typing import Dict, Iterable, Iterator, List, NamedTuple, Optional, Tuple
+import zlib
 
-import yaml
 from mcap.exceptions import EndOfFile, McapError
 from mcap.reader import SeekingReader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
+import yaml
 
 from exo_bag.errors import BagError
 from exo_bag.interfaces import message_class
 from exo_bag.metadata import bag_files, custom_data_of
-from exo_bag.records import (FOOTER_LEN, MAGIC, OP_FOOTER, PROFILE, Truncated,
-                             chunk_messages)
+from exo_bag.records import chunk_messages, FOOTER_LEN, MAGIC, OP_FOOTER, PROFILE, Truncated
 
 __all__ = ['BagMessage', 'BagReader', 'TopicInfo', 'open_bag']
 
@@ -44,7 +45,7 @@ class TopicInfo(NamedTuple):
     """One topic of a bag: name, full type, message count, offered QoS (YAML) and type hash."""
 
     name: str
-    type: str
+    type: str  # noqa: A003 - public field name, as rosbag2's TopicMetadata.type
     count: int
     qos_yaml: str
     type_hash: str
@@ -54,7 +55,7 @@ class BagMessage(NamedTuple):
     """One recorded message: raw CDR ``data`` with receive (log) and source (publish) stamps."""
 
     topic: str
-    type: str
+    type: str  # noqa: A003 - public field name (the message's full type)
     data: bytes
     log_time_ns: int
     publish_time_ns: int
@@ -224,7 +225,8 @@ class _McapFile:
 
 
 class BagReader:
-    """A rosbag2 MCAP bag opened for reading (a bag folder or a bare ``.mcap`` file).
+    """
+    A rosbag2 MCAP bag opened for reading (a bag folder or a bare ``.mcap`` file).
 
     Use :func:`open_bag`. Attributes: ``path``, ``files``, ``size``, ``ros_distro``,
     ``custom_data`` (rosbag2's user metadata, e.g. ``{'scenario': 'rehab'}``); properties
@@ -269,7 +271,7 @@ class BagReader:
         return [f.summary for f in self._files]
 
     def _bag_info(self) -> List[dict]:
-        """The BagMetadata mappings of the bag: metadata.yaml's, then each file's record."""
+        """Return the BagMetadata mappings of the bag: metadata.yaml's, then each file's record."""
         out = [self._yaml] if self._yaml else []
         for f in self._files:
             text = f.summary.metadata.get('rosbag2', {}).get('serialized_metadata')
@@ -324,7 +326,8 @@ class BagReader:
 
     def messages(self, topics: Optional[Iterable[str]] = None,
                  start_ns: Optional[int] = None) -> Iterator[BagMessage]:
-        """Messages in log-time order (ties in file order).
+        """
+        Messages in log-time order (ties in file order).
 
         Parameters
         ----------
@@ -332,6 +335,7 @@ class BagReader:
             Only these topics (default all).
         start_ns : int, optional
             Only messages with ``log_time_ns >= start_ns``.
+
         """
         wanted = None if topics is None else set(topics)
         chunks = []  # (start, end, file index, offset, length)
@@ -382,7 +386,8 @@ class BagReader:
             if len(group) == 1:
                 _, _, index, offset, length = group[0]
                 yield from self._sorted(
-                    index, self._files[index].read_chunk_messages(offset, length), wanted, start_ns)
+                    index, self._files[index].read_chunk_messages(offset, length), wanted,
+                    start_ns)
                 continue
             per_chunk = []
             for _, _, index, offset, length in sorted(group, key=lambda c: (c[2], c[3])):
@@ -392,7 +397,7 @@ class BagReader:
             yield from heapq.merge(*per_chunk, key=lambda m: m.log_time_ns)
 
     def message_class(self, type_name: str):
-        """The Python class of a recorded type (cached)."""
+        """Return the Python class of a recorded type (cached)."""
         cls = self._classes.get(type_name)
         if cls is None:
             cls = self._classes[type_name] = message_class(type_name)
@@ -418,12 +423,14 @@ class BagReader:
 
 
 def open_bag(path) -> BagReader:
-    """Open a bag folder or a bare ``.mcap`` file for reading.
+    """
+    Open a bag folder or a bare ``.mcap`` file for reading.
 
     Raises
     ------
     BagError
         One line naming the file: missing, not MCAP, truncated (use :func:`recover`),
         not the ros2 profile, corrupt.
+
     """
     return BagReader(path)

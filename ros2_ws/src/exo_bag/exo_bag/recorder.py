@@ -1,4 +1,5 @@
-"""The graph's bag recorder: every topic (or a list), raw CDR bytes into a rosbag2 MCAP bag.
+"""
+The graph's bag recorder: every topic (or a list), raw CDR bytes into a rosbag2 MCAP bag.
 
 ``ros2 run exo_bag recorder [-a | TOPIC ...] [-o DIR] [--overwrite]
 [--compression-format {zstd,lz4,none}] [--use-sim-time] [--fail-on-loss]``
@@ -71,7 +72,8 @@ def default_output(now: Optional[datetime.datetime] = None) -> str:
 
 
 def adapt_qos(profiles) -> QoSProfile:
-    """The subscription QoS for a topic offered with ``profiles`` (rosbag2's adaptation).
+    """
+    Return the subscription QoS for a topic offered with ``profiles`` (rosbag2's adaptation).
 
     Reliable if every publisher is reliable, transient-local if every publisher is; the
     queue depth is the larger of :data:`RECORD_QOS` and the deepest offer.
@@ -90,7 +92,8 @@ def adapt_qos(profiles) -> QoSProfile:
 
 
 class LossCounter:
-    """Counts gaps in publication sequence numbers on one topic.
+    """
+    Counts gaps in publication sequence numbers on one topic.
 
     Several publishers interleave their own sequences: a number continues the stream whose
     last number is the largest one below it; a number below every stream starts a new stream
@@ -306,8 +309,12 @@ def build_parser(prog: str = 'recorder') -> argparse.ArgumentParser:
 
 
 def add_record_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the recorder's options to ``parser``: the one definition of them, used by
-    :func:`build_parser` and by ``ros2 bag record`` (:mod:`exo_bag.verb`)."""
+    """
+    Add the recorder's options to ``parser``.
+
+    This is the one definition of them, used by :func:`build_parser` and by ``ros2 bag record``
+    (:mod:`exo_bag.verb`).
+    """
     parser.add_argument('topics', nargs='*', metavar='TOPIC', help='topics to record')
     parser.add_argument('-a', '--all', action='store_true', help='record every topic (default)')
     parser.add_argument('-o', '--output', help='bag folder (default runs/<UTC time>)')
@@ -342,8 +349,12 @@ def overrides_from_args(ns: argparse.Namespace) -> List[Parameter]:
 
 
 class StopRequest:
-    """SIGINT/SIGTERM only set a flag: the spin loop stops between callbacks, so no write is
-    cut in half and the context stays valid for the final drain, close and report."""
+    """
+    SIGINT/SIGTERM only set a flag.
+
+    The spin loop stops between callbacks, so no write is cut in half and the context stays valid
+    for the final drain, close and report.
+    """
 
     def __init__(self):
         self.requested = False
@@ -366,7 +377,8 @@ class StopRequest:
 
 def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None,
         prog: str = 'recorder') -> int:
-    """Run the recorder with parsed options; ``args`` carries ``--ros-args`` (if any).
+    """
+    Run the recorder with parsed options; ``args`` carries ``--ros-args`` (if any).
 
     Returns the exit code: 0, 1 (messages lost and ``fail_on_loss``) or 2 (usage error).
     """

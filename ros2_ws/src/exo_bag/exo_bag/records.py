@@ -1,4 +1,5 @@
-"""MCAP records: the constants of the format, and encoding and parsing of single records.
+"""
+MCAP records: the constants of the format, and encoding and parsing of single records.
 
 The writer (:mod:`exo_bag.writer`) encodes records with these helpers; :mod:`exo_bag.recover`
 walks a possibly truncated file record by record with them, and :mod:`exo_bag.reader` decodes
@@ -7,8 +8,8 @@ through the ``mcap`` library.
 """
 
 import struct
-import zlib
 from typing import Dict, List, Optional, Tuple
+import zlib
 
 #: Writer identification stored in the MCAP header (free-form field of the MCAP spec).
 LIBRARY = 'exo_bag 0.1 (rosbag2_storage_mcap compatible)'
@@ -52,13 +53,13 @@ def mcap_record(opcode: int, body: bytes) -> bytes:
 
 def schema_record(schema_id: int, name: str, encoding: str, data: bytes) -> bytes:
     return mcap_record(OP_SCHEMA, U16.pack(schema_id) + encode_str(name) + encode_str(encoding)
-                   + U32.pack(len(data)) + data)
+                       + U32.pack(len(data)) + data)
 
 
 def channel_record(channel_id: int, schema_id: int, topic: str, encoding: str,
-                    metadata: Dict[str, str]) -> bytes:
+                   metadata: Dict[str, str]) -> bytes:
     return mcap_record(OP_CHANNEL, U16.pack(channel_id) + U16.pack(schema_id) + encode_str(topic)
-                   + encode_str(encoding) + encode_str_map(metadata))
+                       + encode_str(encoding) + encode_str_map(metadata))
 
 
 # -- parsing ---------------------------------------------------------------------------------
@@ -176,7 +177,8 @@ _MESSAGE_BODY = struct.Struct('<HIQQ')
 
 
 def chunk_messages(record: bytes) -> List[tuple]:
-    """(log_time, publish_time, channel id, data) of the messages of one Chunk record.
+    """
+    (log_time, publish_time, channel id, data) of the messages of one Chunk record.
 
     ``record`` is the whole record (opcode, length, body). The CRC is checked; ValueError
     (or Truncated / struct.error) for a damaged chunk.

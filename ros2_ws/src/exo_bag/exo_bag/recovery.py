@@ -1,4 +1,5 @@
-"""Recovery of a bag whose recording did not close (crash, SIGKILL): every complete chunk.
+"""
+Recovery of a bag whose recording did not close (crash, SIGKILL): every complete chunk.
 
 The file is walked record by record (:mod:`exo_bag.records`) rather than through the ``mcap``
 library: the library's readers stop at the first damaged or cut record without saying where it
@@ -13,16 +14,17 @@ from typing import Dict, NamedTuple, Optional, Tuple
 
 from exo_bag.errors import BagError
 from exo_bag.metadata import bag_files
-from exo_bag.records import (MAGIC, OP_CHANNEL, OP_CHUNK, OP_DATA_END, OP_FOOTER, OP_HEADER,
-                             OP_MESSAGE, PREFIX, PROFILE, U16, U64, Truncated, get_str,
-                             iter_records, note_definition, parse_chunk)
+from exo_bag.records import (get_str, iter_records, MAGIC, note_definition, OP_CHANNEL, OP_CHUNK,
+                             OP_DATA_END, OP_FOOTER, OP_HEADER, OP_MESSAGE, parse_chunk, PREFIX,
+                             PROFILE, Truncated, U16, U64)
 from exo_bag.writer import BagWriter
 
 __all__ = ['RecoverStats', 'recover']
 
 
 class RecoverStats(NamedTuple):
-    """What :func:`recover` got out of a bag.
+    """
+    What :func:`recover` got out of a bag.
 
     ``complete`` is true when the source already had a clean end (nothing was lost);
     ``reason`` says where reading stopped; ``dropped_bytes`` is the unreadable tail.
@@ -37,7 +39,8 @@ class RecoverStats(NamedTuple):
 
 
 def recover(src, dst, *, overwrite=False, compression='zstd') -> RecoverStats:
-    """Copy every message of a possibly truncated bag (crash, SIGKILL) into a complete bag.
+    """
+    Copy every message of a possibly truncated bag (crash, SIGKILL) into a complete bag.
 
     Reads the data section record by record and keeps everything up to the last complete,
     undamaged chunk (or un-chunked message); then writes ``dst`` like :class:`BagWriter`
@@ -49,10 +52,15 @@ def recover(src, dst, *, overwrite=False, compression='zstd') -> RecoverStats:
         Bag folder or ``.mcap`` file to read.
     dst : str or os.PathLike
         Output bag (must not exist unless ``overwrite``).
+    overwrite : bool
+        Replace an existing ``dst``.
+    compression : {'zstd', 'lz4', 'none'}
+        Chunk compression of ``dst`` (as :class:`BagWriter`'s).
 
     Returns
     -------
     RecoverStats
+
     """
     src = os.fspath(src)
     display, files, _ = bag_files(src)

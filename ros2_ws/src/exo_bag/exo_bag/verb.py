@@ -1,4 +1,5 @@
-"""``ros2 bag``: record, info, play and recover rosbag2 MCAP bags.
+"""
+``ros2 bag``: record, info, play and recover rosbag2 MCAP bags.
 
 Registered in the ``ros2_lite.verb`` entry-point group by this package's ``setup.py``
 (``bag = exo_bag.verb:BagVerb``): the project's ``ros2`` command (tools/ros2_lite) finds it in
@@ -22,12 +23,12 @@ from exo_bag.recorder import add_record_arguments
 
 
 def add_info_arguments(parser: argparse.ArgumentParser) -> None:
-    """The ``ros2 bag info`` options."""
+    """Add the ``ros2 bag info`` options."""
     parser.add_argument('bag', metavar='BAG', help='bag folder or .mcap file')
 
 
 def add_recover_arguments(parser: argparse.ArgumentParser) -> None:
-    """The ``ros2 bag recover`` options."""
+    """Add the ``ros2 bag recover`` options."""
     parser.add_argument('src', metavar='SRC', help='crashed bag folder or .mcap file')
     parser.add_argument('dst', metavar='DST', help='new bag folder or .mcap file')
     parser.add_argument('--overwrite', action='store_true', help='replace an existing DST')

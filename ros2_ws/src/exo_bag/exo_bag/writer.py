@@ -1,4 +1,5 @@
-"""Write rosbag2-compatible MCAP bags (ROS 2 Jazzy's ``rosbag2_storage_mcap`` format).
+"""
+Write rosbag2-compatible MCAP bags (ROS 2 Jazzy's ``rosbag2_storage_mcap`` format).
 
 :class:`BagWriter` serves every writer of the project: the in-process experiment and the graph's
 ``recorder``. The MCAP records are written by this module itself (the ``mcap`` package's Python
@@ -26,14 +27,14 @@ What is written, matching rosbag2 Jazzy:
 
 Deliberate differences from rosbag2: ``wstring`` counts as a primitive when dependencies are
 looked for (rosbag2 would look for a message named ``pkg/wstring`` and fall back to IDL), and
-the chunk CRC is written (rosbag2 sets ``noChunkCRC``), so that :func:`exo_bag.recover.recover` can tell a
-damaged chunk from a good one.
+the chunk CRC is written (rosbag2 sets ``noChunkCRC``), so that :func:`exo_bag.recover.recover`
+can tell a damaged chunk from a good one.
 """
 
 import os
 import struct
-import zlib
 from typing import Dict, List, Optional, Tuple
+import zlib
 
 import yaml
 
@@ -41,14 +42,14 @@ from exo_bag.cdr import cdr_plan, compile_walker, normalized
 from exo_bag.errors import BagError
 from exo_bag.interfaces import definition_with_encoding, full_type, type_name_of
 from exo_bag.interfaces import type_hash as installed_type_hash
-from exo_bag.metadata import SERIALIZATION_FORMAT, bag_metadata_lines, metadata_yaml_text
+from exo_bag.metadata import bag_metadata_lines, metadata_yaml_text, SERIALIZATION_FORMAT
 from exo_bag.qos_yaml import qos_dicts
-from exo_bag.records import (COMPRESSIONS, LIBRARY, MAGIC, MSG_HEADER, MSG_HEADER_LEN,
-                             OP_CHUNK, OP_CHUNK_INDEX, OP_DATA_END, OP_FOOTER, OP_HEADER,
-                             OP_MESSAGE, OP_MESSAGE_INDEX, OP_METADATA, OP_METADATA_INDEX,
-                             OP_SCHEMA, OP_CHANNEL, OP_STATISTICS, OP_SUMMARY_OFFSET, PREFIX,
-                             PROFILE, QQ, U16, U32, U64, ZSTD_LEVEL, channel_record,
-                             encode_str, encode_str_map, mcap_record, schema_record)
+from exo_bag.records import (channel_record, COMPRESSIONS, encode_str, encode_str_map, LIBRARY,
+                             MAGIC, mcap_record, MSG_HEADER, MSG_HEADER_LEN, OP_CHANNEL, OP_CHUNK,
+                             OP_CHUNK_INDEX, OP_DATA_END, OP_FOOTER, OP_HEADER, OP_MESSAGE,
+                             OP_MESSAGE_INDEX, OP_METADATA, OP_METADATA_INDEX, OP_SCHEMA,
+                             OP_STATISTICS, OP_SUMMARY_OFFSET, PREFIX, PROFILE, QQ, schema_record,
+                             U16, U32, U64, ZSTD_LEVEL)
 
 __all__ = ['BagWriter', 'check_output']
 
@@ -83,7 +84,8 @@ def bag_paths(path) -> Tuple[str, str, str, bool]:
 
 
 def check_output(path, *, overwrite=False) -> None:
-    """Raise :class:`BagError` if :class:`BagWriter` would refuse ``path`` (no side effects).
+    """
+    Raise :class:`BagError` if :class:`BagWriter` would refuse ``path`` (no side effects).
 
     A bag folder counts as existing when it holds anything; a bare ``.mcap`` when the file
     exists.
@@ -103,7 +105,8 @@ def check_output(path, *, overwrite=False) -> None:
 
 
 class BagWriter:
-    """Write a rosbag2-compatible MCAP bag.
+    """
+    Write a rosbag2-compatible MCAP bag.
 
     Parameters
     ----------
@@ -119,6 +122,7 @@ class BagWriter:
         Replace an existing output; otherwise an existing output raises :class:`BagError`.
     write_metadata_yaml : bool or None
         Write ``metadata.yaml`` on close; None means: for a folder yes, for a bare file no.
+
     """
 
     def __init__(self, path, *, compression='zstd', chunk_size=1024 * 1024, overwrite=False,
@@ -205,7 +209,8 @@ class BagWriter:
     # -- topics ----------------------------------------------------------------------------
 
     def add_topic(self, name, type_name, *, qos_yaml=None, type_hash=None, schema=None) -> int:
-        """Register a topic (idempotent per name); returns its MCAP channel id.
+        """
+        Register a topic (idempotent per name); returns its MCAP channel id.
 
         Parameters
         ----------
@@ -220,6 +225,7 @@ class BagWriter:
         schema : tuple of (str, bytes), optional
             (encoding, definition) to store instead of the installed definition
             (used by :func:`recover` to keep the original schema).
+
         """
         self._check_open()
         existing = self._channels.get(name)
@@ -259,7 +265,8 @@ class BagWriter:
     # -- messages --------------------------------------------------------------------------
 
     def write(self, topic, data, log_time_ns, publish_time_ns=None, sequence=0) -> None:
-        """Append one serialized (CDR) message to ``topic``, written unchanged.
+        """
+        Append one serialized (CDR) message to ``topic``, written unchanged.
 
         Parameters
         ----------
@@ -273,6 +280,7 @@ class BagWriter:
             Source timestamp, nanoseconds (default: ``log_time_ns``).
         sequence : int
             Publication sequence number (stored modulo 2**32).
+
         """
         try:
             ch = self._channels[topic]
@@ -284,7 +292,7 @@ class BagWriter:
         buf = self._buf
         ch.index += QQ.pack(log_time_ns, len(buf))
         buf += MSG_HEADER.pack(OP_MESSAGE, MSG_HEADER_LEN + len(data), ch.id,
-                                sequence & 0xFFFFFFFF, log_time_ns, publish_time_ns)
+                               sequence & 0xFFFFFFFF, log_time_ns, publish_time_ns)
         buf += data
         ch.count += 1
         self._chunk_messages += 1
@@ -301,7 +309,8 @@ class BagWriter:
             self._finish_chunk()
 
     def write_message(self, topic, msg, log_time_ns, publish_time_ns=None) -> None:
-        """Serialize a ROS message (no ``rclpy.init`` needed) and write it to ``topic``.
+        """
+        Serialize a ROS message (no ``rclpy.init`` needed) and write it to ``topic``.
 
         The topic is added with the message's type if it was not added before.
         """
@@ -311,7 +320,11 @@ class BagWriter:
         self.write(topic, self._exact(msg, serialize_message(msg)), log_time_ns, publish_time_ns)
 
     def _exact(self, msg, data: bytes) -> bytes:
-        """``data`` as DDS sends it: rclpy's serializer leaves junk in padding and at the end."""
+        """
+        Return ``data`` as DDS sends it.
+
+        rclpy's serializer leaves junk in padding and at the end.
+        """
         cls = type(msg)
         try:
             plan = self._cdr_plans[cls]
@@ -372,7 +385,8 @@ class BagWriter:
         self._out(data)
         self._out(b''.join(parts))
         offsets_blob = b''.join(offsets)
-        body = (struct.pack('<QQQQ', self._chunk_start, self._chunk_end, chunk_offset, chunk_length)
+        body = (struct.pack('<QQQQ', self._chunk_start, self._chunk_end, chunk_offset,
+                            chunk_length)
                 + U32.pack(len(offsets_blob)) + offsets_blob + U64.pack(index_len)
                 + U32.pack(len(name)) + name + U64.pack(len(data)) + U64.pack(uncompressed_size))
         self._chunk_indexes.append(mcap_record(OP_CHUNK_INDEX, body))
@@ -415,8 +429,8 @@ class BagWriter:
                 return []
 
         return bag_metadata_lines(files=[self._rel], start_ns=start, end_ns=self._end,
-                                   count=count, channels=self._channel_list, qos_of=qos_of,
-                                   custom_data=self._custom)
+                                  count=count, channels=self._channel_list, qos_of=qos_of,
+                                  custom_data=self._custom)
 
     def close(self) -> None:
         """Write the last chunk, the summary and footer, then ``metadata.yaml``; idempotent."""
@@ -428,7 +442,7 @@ class BagWriter:
             serialized = '\n'.join(lines)
             meta_offset = self._pos
             meta_record = mcap_record(OP_METADATA, encode_str('rosbag2')
-                                  + encode_str_map({'serialized_metadata': serialized}))
+                                      + encode_str_map({'serialized_metadata': serialized}))
             self._out(meta_record)
             self._metadata_indexes.append(mcap_record(
                 OP_METADATA_INDEX, QQ.pack(meta_offset, len(meta_record)) + encode_str('rosbag2')))
@@ -466,7 +480,8 @@ class BagWriter:
             groups.append((opcode, group_start, summary_start + len(blob) - group_start))
         offset_start = summary_start + len(blob)
         for opcode, group_start, group_len in groups:
-            blob += mcap_record(OP_SUMMARY_OFFSET, struct.pack('<BQQ', opcode, group_start, group_len))
+            blob += mcap_record(OP_SUMMARY_OFFSET,
+                                struct.pack('<BQQ', opcode, group_start, group_len))
         footer_head = PREFIX.pack(OP_FOOTER, 20) + QQ.pack(summary_start, offset_start)
         crc = zlib.crc32(footer_head, zlib.crc32(blob))
         self._out(bytes(blob) + footer_head + U32.pack(crc) + MAGIC)
