@@ -27,7 +27,8 @@ setup(
     zip_safe=True,
     maintainer='exo team',
     maintainer_email='exo-team@example.com',
-    description='TDE-iPI (MFC), NFTSMC and adaptive MFANFTSMC joint controllers and the in-process paper experiment (its bag through exo_bag)',
+    description=('TDE-iPI (MFC), NFTSMC and adaptive MFANFTSMC joint controllers and the '
+                 'in-process paper experiment (its bag through exo_bag)'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -1,4 +1,5 @@
-"""The controller layer: one rclpy node per actuated joint, all in one process and one executor.
+"""
+The controller layer: one rclpy node per actuated joint, all in one process and one executor.
 
 ``ros2 run exo_control mfanftsmc_node [--ros-args -p controller:=mfc -p joints:="[left_knee_fe]"]``
 
@@ -34,26 +35,26 @@ from __future__ import annotations
 import math
 from typing import Dict, Mapping, Optional, Tuple
 
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rcl_interfaces.msg import ParameterDescriptor
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from exo_control.gains import gains_for, load_gains
 from exo_control.guard import InputGuard, Step, Zero
-from exo_control.laws import CONTROLLERS, StepRecord, controller_names, make_controller
+from exo_control.laws import controller_names, CONTROLLERS, make_controller, StepRecord
 from exo_control.messages import controller_state_msg, effort_command_msg
-from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
-from exo_graph import contract
-from exo_graph import qos as graph_qos
-from exo_graph.stamps import stamp_ns_of
 from exo_description.model import ACTUATED_JOINTS
-from exo_graph.runtime import ProcessExit, run_nodes, sim_time_overrides
+from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_gait.chunks import ReferenceBuffer
 from exo_gait.messages import msg_to_chunk
+from exo_graph import contract
+from exo_graph import qos as graph_qos
+from exo_graph.runtime import ProcessExit, run_nodes, sim_time_overrides
+from exo_graph.stamps import stamp_ns_of
 
 NODE_PREFIX = 'mfanftsmc_'
 _LOG_THROTTLE_S = 1.0
@@ -62,7 +63,8 @@ _INERTIA_CONTEXT = 'effective inertia at the neutral pose, wearer {mass:g} kg / 
 
 
 class JointControllerNode(Node):
-    """One joint's controller: a thin adapter around :mod:`exo_control.laws`.
+    """
+    One joint's controller: a thin adapter around :mod:`exo_control.laws`.
 
     Parameters
     ----------
@@ -74,6 +76,7 @@ class JointControllerNode(Node):
         Gains table from :func:`exo_control.gains.load_gains`.
     parameter_overrides : list of Parameter
         Defaults that differ from rclpy's (sim time).
+
     """
 
     def __init__(self, *, joint: str, controller: str, table: dict,
@@ -212,7 +215,8 @@ def _positive_param(node: Node, name: str, default: float, description: str) -> 
 def joint_inertia(joints, *, body_mass: float = 75.0, body_height: float = 1.75,
                   scenario: str = DEFAULT_SCENARIO,
                   positions: Optional[Mapping[str, float]] = None) -> Dict[str, float]:
-    """Effective inertia J (kg m^2) of ``joints`` from the model, as the start-up checks use it.
+    """
+    Effective inertia J (kg m^2) of ``joints`` from the model, as the start-up checks use it.
 
     :func:`exo_description.inertia.effective_inertia` with the wearer's URDF and the drives of
     ``scenario`` (its actuator YAML); ``positions`` default to the neutral pose q = 0. No
@@ -230,7 +234,8 @@ def joint_inertia(joints, *, body_mass: float = 75.0, body_height: float = 1.75,
 
 
 def run_startup_checks(nodes) -> None:
-    """Log each node's law's start-up checks once (info when a check holds, else a warning).
+    """
+    Log each node's law's start-up checks once (info when a check holds, else a warning).
 
     The law declares them (:meth:`exo_control.laws.JointController.startup_checks`); J is
     computed (once per wearer and scenario) only for laws that declare ``needs_joint_inertia``.
@@ -255,8 +260,11 @@ def run_startup_checks(nodes) -> None:
 
 
 def _bootstrap_parameters(args, overrides):
-    """Read ``joints`` and ``controller`` with a short-lived node (they decide which nodes
-    exist)."""
+    """
+    Read ``joints`` and ``controller`` with a short-lived node.
+
+    They decide which nodes exist.
+    """
     boot = Node('mfanftsmc_node', parameter_overrides=overrides)
     try:
         boot.declare_parameter('joints', list(ACTUATED_JOINTS), ParameterDescriptor(
@@ -292,8 +300,11 @@ def _bootstrap_parameters(args, overrides):
 
 
 def _check_gain_parameters(controller: str, overrides) -> None:
-    """A ``gain_<key>`` set on the command line for a key the law does not declare is an error
-    (an undeclared ROS parameter would otherwise be ignored without a word)."""
+    """
+    Reject a ``gain_<key>`` set on the command line for a key the law does not declare.
+
+    An undeclared ROS parameter would otherwise be ignored without a word.
+    """
     probe = Node('mfanftsmc_node', parameter_overrides=overrides,
                  automatically_declare_parameters_from_overrides=True)
     try:
@@ -308,7 +319,7 @@ def _check_gain_parameters(controller: str, overrides) -> None:
 
 
 def build_nodes(args, exit_: ProcessExit):
-    """The per-joint nodes of this process."""
+    """Build the per-joint nodes of this process."""
     overrides = sim_time_overrides(args)
     joints, controller, scenario, gains_file = _bootstrap_parameters(args, overrides)
     table = load_gains(gains_file)

@@ -1,9 +1,10 @@
-"""The paper's experiment in one process: plant + gait + 10 joint controllers at 1 kHz, no DDS.
+"""
+The paper's experiment in one process: plant + gait + 10 joint controllers at 1 kHz, no DDS.
 
 ``experiment --controller {mfc,nftsmc,mfanftsmc,tde2} --scenario {rehab,paper} --duration S
---switch-at S --out DIR`` runs the lockstep loop below and writes ``DIR/run.mcap`` (every step's ``/clock``,
-``/joint_states``, ``/<joint>/effort_command`` and ``/<joint>/controller_state``, the topics
-and types of the ROS graph, through :mod:`exo_bag`) and ``DIR/metrics.json``.
+--switch-at S --out DIR`` runs the lockstep loop below and writes ``DIR/run.mcap`` (every step's
+``/clock``, ``/joint_states``, ``/<joint>/effort_command`` and ``/<joint>/controller_state``, the
+topics and types of the ROS graph, through :mod:`exo_bag`) and ``DIR/metrics.json``.
 
 One step k (stamp ``k * dt``), the same sequence as the lockstep graph:
 
@@ -19,9 +20,9 @@ import argparse
 import json
 import math
 import os
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 from typing import Callable, Dict, Optional
 
 import numpy as np
@@ -38,7 +39,11 @@ class ExperimentError(Exception):
 
 
 def build_gait(switch_at: Optional[float], *, gait_config=None, blend: Optional[str] = None):
-    """The gait reference ``q_d`` with the eqs. (25)-(26) switch at ``switch_at`` (None: none)."""
+    """
+    Build the gait reference ``q_d`` with the eqs. (25)-(26) switch at ``switch_at``.
+
+    ``switch_at`` None: no switch.
+    """
     from exo_gait.gait import BaseGait, GaitReference, ModeSwitch, load_gait_config
     params, switch_defaults = load_gait_config(gait_config)
     if blend is not None:
@@ -61,7 +66,8 @@ def build_controllers(controller: str, *, gains_path=None, joints=ACTUATED_JOINT
 
 
 class Experiment:
-    """The in-process lockstep loop.
+    """
+    The in-process lockstep loop.
 
     Parameters
     ----------
@@ -81,6 +87,7 @@ class Experiment:
         Alternative YAML files (defaults: the scenario's).
     blend : str, optional
         Transient blend (``printed`` or ``smooth``); default from the gait YAML.
+
     """
 
     def __init__(self, *, controller: str = 'mfanftsmc', scenario: Optional[str] = None,
@@ -140,7 +147,8 @@ class Experiment:
 
     def run(self, writer=None, *, progress: Optional[Callable[[int, float], None]] = None,
             progress_every: Optional[int] = None) -> Dict[str, np.ndarray]:
-        """Run every step; write each step's messages to ``writer`` (a BagWriter) if given.
+        """
+        Run every step; write each step's messages to ``writer`` (a BagWriter) if given.
 
         ``progress(k, wall_s)`` is called every ``progress_every`` steps (default: every sim
         second); an exception it raises stops the run.
@@ -149,6 +157,7 @@ class Experiment:
         -------
         dict
             Joint -> array (steps, 11) of the step records (``exo_control.laws.FIELDS``).
+
         """
         from exo_gait.gait import stamp_to_time
         from exo_control.laws import FIELDS
@@ -225,7 +234,7 @@ class _BagEmitter:
 
 
 def compute_metrics(exp: Experiment, records) -> dict:
-    """The run's metrics.json content."""
+    """Compute the run's metrics.json content."""
     from exo_control.laws import FIELDS
     from exo_control.metrics import run_metrics
     tau_max = {j: c.gains.tau_max for j, c in exp.controllers.items()}
@@ -335,7 +344,7 @@ def main(args=None) -> int:
 
 
 def summary_table(metrics: dict) -> str:
-    """A short plain-text summary of a metrics.json."""
+    """Return a short plain-text summary of a metrics.json."""
     lines = [f"controller {metrics['controller']}, scenario {metrics.get('scenario', '?')}: "
              f"{metrics['duration_s']:.2f} s sim, "
              f"wall {metrics['wall_s']:.2f} s, real-time factor {metrics['rtf']:.2f}",

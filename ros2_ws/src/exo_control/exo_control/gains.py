@@ -1,4 +1,5 @@
-"""Load per-joint controller parameters (``config/controllers.yaml``) and build gains.
+"""
+Load per-joint controller parameters (``config/controllers.yaml``) and build gains.
 
 The file (see its header) has three layers merged for each of the 10 actuated joints,
 later layers winning: ``defaults`` -> ``columns[<joint type>]`` -> ``joints[<name>]``.
@@ -14,9 +15,9 @@ file, the entry and what is wrong.
 
 from __future__ import annotations
 
-import os
-from dataclasses import MISSING, fields
+from dataclasses import fields, MISSING
 from numbers import Real
+import os
 from typing import Mapping
 
 import yaml
@@ -38,12 +39,14 @@ class GainsError(ValueError):
 
 
 def default_gains_path() -> str:
-    """Path of the installed ``share/exo_control/config/controllers.yaml``.
+    """
+    Path of the installed ``share/exo_control/config/controllers.yaml``.
 
     Raises
     ------
     GainsError
         If the exo_control package is not installed (workspace not built or not sourced).
+
     """
     from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
     try:
@@ -55,9 +58,11 @@ def default_gains_path() -> str:
 
 
 def parameter_keys(controller_name: str) -> tuple[str, ...]:
-    """YAML keys a controller takes: the law's declaration
-    (:meth:`exo_control.laws.JointController.gain_keys`, its gains dataclass fields, ``lam`` as
-    ``lambda``).
+    """
+    Return the YAML keys a controller takes.
+
+    The law's declaration (:meth:`exo_control.laws.JointController.gain_keys`, its gains dataclass
+    fields, ``lam`` as ``lambda``).
 
     Parameters
     ----------
@@ -72,6 +77,7 @@ def parameter_keys(controller_name: str) -> tuple[str, ...]:
     ------
     GainsError
         For an unknown controller name (the message lists the known ones).
+
     """
     return _controller_class(controller_name).gain_keys()
 
@@ -138,7 +144,8 @@ def _merge(base: dict, layer: dict) -> dict:
 
 
 def load_gains(path: str | os.PathLike | None = None) -> dict[str, dict]:
-    """Read a controller-parameter file and resolve it per actuated joint.
+    """
+    Read a controller-parameter file and resolve it per actuated joint.
 
     Parameters
     ----------
@@ -157,6 +164,7 @@ def load_gains(path: str | os.PathLike | None = None) -> dict[str, dict]:
         If the file is missing or unreadable, is not valid YAML, has an unknown
         top-level key, column, joint, controller section or parameter, lacks a column or
         one of the 10 joints, or holds a non-numeric value.
+
     """
     path = default_gains_path() if path is None else os.fspath(path)
     try:
@@ -215,7 +223,8 @@ def load_gains(path: str | os.PathLike | None = None) -> dict[str, dict]:
 
 def gains_for(controller_name: str, joint: str, table: Mapping[str, Mapping],
               overrides: Mapping[str, float] | None = None):
-    """Build the gains dataclass of ``controller_name`` for ``joint``.
+    """
+    Build the gains dataclass of ``controller_name`` for ``joint``.
 
     The parameters are the joint's shared keys, then its ``controller_name`` section,
     then ``overrides`` (keys as in the YAML, e.g. ``'Kp'``, ``'lambda'``, ``'m_bar'``);
@@ -243,6 +252,7 @@ def gains_for(controller_name: str, joint: str, table: Mapping[str, Mapping],
     GainsError
         For an unknown controller or joint, an unknown override key, a missing or
         non-numeric parameter, or a value the law rejects (message names the parameter).
+
     """
     cls = _controller_class(controller_name)
     gains_type = cls.gains_type

@@ -1,4 +1,5 @@
-"""The controller node's input guard: which samples may step the law (ROS-free).
+"""
+The controller node's input guard: which samples may step the law (ROS-free).
 
 Plain Python (no ROS): :class:`InputGuard` decides, for one ``/joint_states`` sample of one
 joint, what the node does with it, exactly as the controller node has always done
@@ -31,7 +32,8 @@ __all__ = ['Step', 'Zero', 'Wait', 'Decision', 'InputGuard']
 
 
 class Step(NamedTuple):
-    """Step the law with these inputs (and reset it first when ``recovered_from`` is set).
+    """
+    Step the law with these inputs (and reset it first when ``recovered_from`` is set).
 
     Attributes
     ----------
@@ -42,6 +44,7 @@ class Step(NamedTuple):
     recovered_from : str or None
         Reason of the previous zero-torque command if the inputs were bad until now: reset the
         law before this step; None in normal operation.
+
     """
 
     q_d: float
@@ -53,7 +56,8 @@ class Step(NamedTuple):
 
 
 class Zero(NamedTuple):
-    """Command zero torque for this sample.
+    """
+    Command zero torque for this sample.
 
     Attributes
     ----------
@@ -61,6 +65,7 @@ class Zero(NamedTuple):
         Why (the text the node logs after ``commanding zero torque: ``).
     new : bool
         The reason differs from the previous zero command's (log it only then).
+
     """
 
     reason: str
@@ -68,7 +73,8 @@ class Zero(NamedTuple):
 
 
 class Wait(NamedTuple):
-    """Publish nothing yet: keep the sample and answer it when the next reference chunk arrives.
+    """
+    Publish nothing yet: keep the sample and answer it when the next reference chunk arrives.
 
     Attributes
     ----------
@@ -77,6 +83,7 @@ class Wait(NamedTuple):
         later such wait and for the grace wait for the next chunk.
     grace : bool
         True when the reference exists but ends just before the stamp (within the grace).
+
     """
 
     first: bool
@@ -87,7 +94,8 @@ Decision = Union[Step, Zero, Wait]
 
 
 class InputGuard:
-    """The input checks of one joint's controller, in the node's order (module docstring).
+    """
+    The input checks of one joint's controller, in the node's order (module docstring).
 
     Parameters
     ----------
@@ -95,6 +103,7 @@ class InputGuard:
         A sample older than this on the node's clock commands zero torque.
     reference_grace_ns : int
         A stamp this far past the received reference waits for the next chunk.
+
     """
 
     __slots__ = ('max_state_age_ns', 'reference_grace_ns', '_fault', '_wait_announced')
@@ -113,7 +122,8 @@ class InputGuard:
     def check(self, stamp_ns: int, q: Optional[float], qdot: Optional[float],
               reference: Optional[Tuple[float, float, float]],
               covered_until_ns: Optional[int], now_ns: int) -> Decision:
-        """Decide what to do with one sample.
+        """
+        Decide what to do with one sample.
 
         Parameters
         ----------
@@ -131,6 +141,7 @@ class InputGuard:
         Returns
         -------
         Step, Zero or Wait
+
         """
         if covered_until_ns is None:
             first = not self._wait_announced

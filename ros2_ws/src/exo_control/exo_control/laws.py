@@ -810,7 +810,8 @@ class TDE2(JointController):
                                        f'{where}'),)
         inside = f', {context}' if context else ''
         return (StartupCheck(False, f'TDE stability condition M_bar < 2 J violated for {joint}: '
-                                    f'M_bar = {m_bar:.4g} kg m^2 >= 2 J = {2 * inertia:.4g} kg m^2 '
+                                    f'M_bar = {m_bar:.4g} kg m^2 >= 2 J = '
+                                    f'{2 * inertia:.4g} kg m^2 '
                                     f'(J = {inertia:.4g} kg m^2{inside}): the TDE loop is '
                                     'expected to diverge'),)
 

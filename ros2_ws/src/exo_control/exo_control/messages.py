@@ -1,4 +1,5 @@
-"""The controller layer's messages, built in one place (nodes and the experiment alike).
+"""
+The controller layer's messages, built in one place (nodes and the experiment alike).
 
 * ``/<joint>/effort_command``: ``sensor_msgs/msg/JointState`` with one name and one effort;
   ``header.stamp`` is the stamp of the state the command answers.
@@ -26,7 +27,7 @@ __all__ = ['CONTROLLER_STATE_LABEL', 'controller_state_msg', 'controller_state_t
 
 
 def effort_command_msg(stamp_ns: int, joint: str, effort: float) -> JointState:
-    """The effort command of one joint answering the state stamped ``stamp_ns``."""
+    """Build the effort command of one joint answering the state stamped ``stamp_ns``."""
     msg = JointState()
     msg.header.stamp = time_msg(stamp_ns)
     msg.name = [joint]
@@ -35,7 +36,7 @@ def effort_command_msg(stamp_ns: int, joint: str, effort: float) -> JointState:
 
 
 def controller_state_msg(record: Iterable[float]) -> Float64MultiArray:
-    """The controller_state message of one step record."""
+    """Build the controller_state message of one step record."""
     msg = Float64MultiArray()
     msg.layout.dim = [MultiArrayDimension(label=CONTROLLER_STATE_LABEL, size=len(FIELDS),
                                           stride=len(FIELDS))]

@@ -1,4 +1,5 @@
-"""Tracking metrics of a run: joint space and ankle (task) space.
+"""
+Tracking metrics of a run: joint space and ankle (task) space.
 
 Plain numpy (no ROS). Computed from the controllers' step records (the ``controller_state``
 fields), so that the in-process experiment, the graph and the reports all take the same
@@ -18,7 +19,7 @@ from typing import Dict, Mapping, Optional, Sequence
 import numpy as np
 
 from exo_description import kinematics
-from exo_description.model import ACTUATED_LEG_JOINTS, SIDES, load_dh
+from exo_description.model import ACTUATED_LEG_JOINTS, load_dh, SIDES
 
 #: Fraction of the torque limit above which a sample counts as "at the limit".
 AT_LIMIT_FRACTION = 0.999
@@ -27,7 +28,8 @@ AT_LIMIT_FRACTION = 0.999
 def joint_metrics(e: np.ndarray, tau: np.ndarray, dt: float,
                   tau_max: Optional[float] = None,
                   split: Optional[int] = None) -> Dict[str, float]:
-    """Metrics of one joint's tracking error and torque.
+    """
+    Metrics of one joint's tracking error and torque.
 
     Parameters
     ----------
@@ -50,6 +52,7 @@ def joint_metrics(e: np.ndarray, tau: np.ndarray, dt: float,
         ``max_abs_e``, ``rms_e`` (rad), ``max_abs_tau`` (N m), ``tau_tv_per_s`` (N m/s) and
         optionally ``time_at_limit_s`` (s), ``at_limit_fraction`` and
         ``time_at_limit_before_switch_s`` (s).
+
     """
     e = np.asarray(e, dtype=float)
     tau = np.asarray(tau, dtype=float)
@@ -73,7 +76,8 @@ def joint_metrics(e: np.ndarray, tau: np.ndarray, dt: float,
 
 
 def ankle_errors(q: np.ndarray, q_d: np.ndarray, leg) -> np.ndarray:
-    """Ankle position error ``FK(q) - FK(q_d)`` per step, in the D-H base frame.
+    """
+    Ankle position error ``FK(q) - FK(q_d)`` per step, in the D-H base frame.
 
     Parameters
     ----------
@@ -86,6 +90,7 @@ def ankle_errors(q: np.ndarray, q_d: np.ndarray, leg) -> np.ndarray:
     -------
     numpy.ndarray, shape (N, 3)
         Error along x (lateral), y (vertical), z (forward), m.
+
     """
     q = np.asarray(q, dtype=float)
     q_d = np.asarray(q_d, dtype=float)
@@ -105,7 +110,8 @@ def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
                 field_names: Sequence[str],
                 tau_max: Optional[Mapping[str, float]] = None, dh=None,
                 split: Optional[int] = None) -> dict:
-    """Joint and foot metrics of a whole run.
+    """
+    Joint and foot metrics of a whole run.
 
     Parameters
     ----------
@@ -127,6 +133,7 @@ def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
     dict
         ``{"joints": {joint: {...}}, "feet": {"left"|"right": {"max_abs_m": [x, y, z],
         "rms_m": [x, y, z]}}}``; a foot is present only when all five of its joints are.
+
     """
     col = {name: i for i, name in enumerate(field_names)}
     joints = {}

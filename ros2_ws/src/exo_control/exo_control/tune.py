@@ -1,4 +1,5 @@
-"""Automatic gain search for one law in one scenario: Optuna (seeded TPE) over trials on Ray.
+"""
+Automatic gain search for one law in one scenario: Optuna (seeded TPE) over trials on Ray.
 
 ``tune --controller LAW --scenario S --trials N --seed K --out DIR [--workers W]
 [--address ADDR] [--resume] [--duration D] [--switch-at TS] [--start FILE]``
@@ -50,14 +51,14 @@ from __future__ import annotations
 
 import argparse
 import csv
+from datetime import datetime, timezone
 import json
 import math
 import os
+from pathlib import Path
 import socket
 import sys
 import time
-from datetime import datetime, timezone
-from pathlib import Path
 from typing import Dict, List, Mapping, Optional
 
 JOURNAL = 'journal.log'
@@ -91,13 +92,13 @@ class Unstable(Exception):
 
 def objective_value(max_ankle_error_m: float, limit_time_s: float, tau_tv_per_s: float,
                     max_joint_error_rad: float) -> float:
-    """The tune objective from its four terms (see the module docstring)."""
+    """Return the tune objective from its four terms (see the module docstring)."""
     return (W_ERROR * max_ankle_error_m + W_LIMIT * limit_time_s + W_TV * tau_tv_per_s
             + W_JOINT * max_joint_error_rad)
 
 
 def objective_terms(metrics: Mapping) -> Dict[str, float]:
-    """The objective's terms from an experiment's metrics (``compute_metrics``)."""
+    """Return the objective's terms from an experiment's metrics (``compute_metrics``)."""
     err = max(max(foot['max_abs_m'][1], foot['max_abs_m'][2])
               for foot in metrics['feet'].values())
     joints = metrics['joints'].values()
@@ -122,7 +123,7 @@ def parameter_names(law: str) -> List[str]:
 
 
 def read_gains_doc(path) -> dict:
-    """A gains file as its raw YAML mapping (after checking that it loads)."""
+    """Read a gains file as its raw YAML mapping (after checking that it loads)."""
     import yaml
     from exo_control.gains import load_gains
     load_gains(path)
@@ -131,7 +132,11 @@ def read_gains_doc(path) -> dict:
 
 
 def start_values(law: str, table: Mapping) -> Dict[str, float]:
-    """The searched parameters' values in a resolved gains table (trial 0), clipped into range."""
+    """
+    Return the searched parameters' values in a resolved gains table (trial 0).
+
+    The values are clipped into range.
+    """
     from exo_control.gains import gains_for
     from exo_control.laws import search_space
     space = search_space(law)
@@ -156,7 +161,8 @@ def overrides_of(params: Mapping[str, float]) -> Dict[str, Dict[str, float]]:
 
 
 def gains_doc_with(base_doc: Mapping, law: str, params: Mapping[str, float]) -> dict:
-    """``base_doc`` with the parameters written into each column's ``<law>:`` section.
+    """
+    ``base_doc`` with the parameters written into each column's ``<law>:`` section.
 
     The section of a law wins over the column's shared keys (exo_control.gains), so the
     result gives the law exactly these values and leaves the other laws' values alone.
@@ -188,7 +194,8 @@ def write_gains_file(path, doc: Mapping, header: str) -> None:
 # ------------------------------------------------------------------------------ one trial
 
 def run_trial(spec: Mapping) -> dict:
-    """Run one trial (in a Ray worker or in-process) and return its result row.
+    """
+    Run one trial (in a Ray worker or in-process) and return its result row.
 
     ``spec``: law, scenario, start_gains (path), params, duration, switch_at.
     """
@@ -287,7 +294,7 @@ def start_ray(workers: int, address: Optional[str]):
 # ------------------------------------------------------------------------------ the tune
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog='tune', description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog='tune', description=__doc__.strip().splitlines()[0])
     p.add_argument('--controller', required=True, metavar='LAW',
                    help='law to tune: mfc, nftsmc, mfanftsmc or tde2')
     p.add_argument('--scenario', default=None, help='scenario (default rehab)')
@@ -307,7 +314,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--start', default=None, metavar='FILE',
                    help="gains file of trial 0 and of every gain not searched, or 'table3' for "
                         "the paper's Table 3 (default: the scenario's gains of the law, or "
-                        "Table 3 when it has none)")
+                        'Table 3 when it has none)')
     p.add_argument('--quiet', action='store_true', help='no progress lines')
     return p
 
@@ -520,7 +527,7 @@ def _best(study):
 # ------------------------------------------------------------------------------ outputs
 
 def command_line(ns) -> str:
-    """The command that reproduces this tune (for file headers)."""
+    """Return the command that reproduces this tune (for file headers)."""
     parts = ['ros2 run exo_control tune', f'--controller {ns.controller}',
              f'--scenario {ns.scenario or "rehab"}', f'--trials {ns.trials}',
              f'--seed {ns.seed}', f'--workers {ns.workers}']
