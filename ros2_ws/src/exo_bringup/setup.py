@@ -1,5 +1,5 @@
-import os
 from glob import glob
+import os
 
 from setuptools import find_packages, setup
 
@@ -19,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer='exo team',
     maintainer_email='exo-team@example.com',
-    description='Launch files, replay regression, reports and the comparison study for the exoskeleton graph',
+    description=('Launch files, replay regression, reports and the comparison study for the '
+                 'exoskeleton graph'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -1,1 +1,6 @@
-"""Launch files, bag recorder, replay regression, reports and the comparison study for the exoskeleton graph."""
+"""
+Bringup of the exoskeleton graph.
+
+Launch files, bag recorder, replay regression, reports and the comparison study for the
+exoskeleton graph.
+"""

@@ -1,4 +1,5 @@
-"""The report's figures: counterparts of the paper's Figs. 6-9, drawn from plain arrays.
+"""
+The report's figures: counterparts of the paper's Figs. 6-9, drawn from plain arrays.
 
 No bag or ROS knowledge here: :mod:`exo_bringup.report` reads the bags and hands each figure a
 list of :class:`Series` (one per bag) and the mode switch (:class:`Switch`, or None when the
@@ -19,9 +20,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Mapping, Optional, Sequence, Tuple
 
-import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+import numpy as np
 
 from exo_control.laws import FIELDS
 from exo_description.model import ACTUATED_LEG_JOINTS
@@ -43,7 +44,8 @@ _JOINT_LABELS = {'hip_aa': 'hip A/A', 'hip_ei': 'hip E/I', 'hip_fe': 'hip E/F',
 
 @dataclass(frozen=True)
 class Switch:
-    """The slow-to-fast mode switch of a run.
+    """
+    The slow-to-fast mode switch of a run.
 
     Attributes
     ----------
@@ -53,6 +55,7 @@ class Switch:
         Transient length ``T0`` (s); None when the bag ends before the fast mode.
     source : str
         Where the values come from (``/gait/mode`` or ``command line``).
+
     """
 
     time_s: float
@@ -67,7 +70,8 @@ class Switch:
 
 @dataclass
 class Series:
-    """One bag's aligned samples.
+    """
+    One bag's aligned samples.
 
     Attributes
     ----------
@@ -81,6 +85,7 @@ class Series:
         Side -> (N, 3) ankle position FK(q) in the D-H base frame, m.
     ankle_ref : mapping
         Side -> (N, 3) FK(q_d), m.
+
     """
 
     label: str
@@ -138,7 +143,8 @@ def _leg_joints(side: str) -> Tuple[str, ...]:
 
 
 def fig6(path, runs: Sequence[Series], switch: Optional[Switch]) -> None:
-    """Left ankle path (sagittal plane) and left-leg joint references over time.
+    """
+    Left ankle path (sagittal plane) and left-leg joint references over time.
 
     The reference path FK(q_d) of the first run is coloured by gait mode when the switch is
     known (slow black, transition red, fast purple); every run's measured path FK(q) is drawn
@@ -221,7 +227,8 @@ def fig8(path, runs: Sequence[Series], switch: Optional[Switch]) -> None:
 
 
 def default_zoom(runs: Sequence[Series], switch: Optional[Switch]) -> Tuple[float, float]:
-    """The zoom window of :func:`fig9` when none is given.
+    """
+    Return the zoom window of :func:`fig9` when none is given.
 
     Around the switch (``Ts - 0.2 s`` to ``Ts + T0 + 0.5 s``, or ``Ts + 1.5 s`` without T0)
     when known, else +/-0.25 s around the largest ankle error of the first run; clipped to

@@ -1,4 +1,5 @@
-"""The main job: the paper scenario on the lockstep ROS graph, with a real intention message.
+"""
+The main job: the paper scenario on the lockstep ROS graph, with a real intention message.
 
 ``main_job [--controller NAME] [--scenario rehab|paper] [--gains FILE] [--duration 8]
 [--intention-at 4] [--out DIR] [--no-record]``
@@ -23,15 +24,15 @@ observer node (progress lines, the intention message, optionally the controller 
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
 import json
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
-from datetime import datetime, timezone
-from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence
 
 OBSERVER = 'main_job'
@@ -45,7 +46,7 @@ _SWITCH_LINE = 'switch to fast mode scheduled at t = '
 
 
 def _parser():
-    p = argparse.ArgumentParser(prog='main_job', description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog='main_job', description=__doc__.strip().splitlines()[0])
     p.add_argument('--controller', default='mfanftsmc')
     p.add_argument('--scenario', default=None,
                    help='scenario: rehab (default) or paper (gait, drives, gains)')
@@ -71,7 +72,8 @@ def launch_command(*, controller: str, duration: float, layout: str = 'composed'
                    observer: str = OBSERVER, bag: Optional[os.PathLike] = None,
                    scenario: Optional[str] = None, gains: Optional[os.PathLike] = None,
                    extra: Sequence[str] = ()) -> List[str]:
-    """The ``ros2 launch exo_bringup exo.launch.yaml ...`` command of one lockstep run.
+    """
+    Return the ``ros2 launch exo_bringup exo.launch.yaml ...`` command of one lockstep run.
 
     Parameters
     ----------
@@ -91,6 +93,7 @@ def launch_command(*, controller: str, duration: float, layout: str = 'composed'
         ``gains_file:=`` (default: the scenario's gains of the law).
     extra : sequence of str
         More ``name:=value`` launch arguments (e.g. ``body_mass:=52.5``).
+
     """
     cmd = ['ros2', 'launch', 'exo_bringup', 'exo.launch.yaml', f'duration:={duration}',
            f'controller:={controller}', f'layout:={layout}', 'mode:=lockstep',
@@ -106,7 +109,8 @@ def launch_command(*, controller: str, duration: float, layout: str = 'composed'
 
 @dataclass
 class GraphRun:
-    """What :func:`run_graph` observed.
+    """
+    What :func:`run_graph` observed.
 
     Attributes
     ----------
@@ -120,6 +124,7 @@ class GraphRun:
         Sim time (s) of the last ``/clock`` seen when ``fast`` was published; None if not.
     log_path : pathlib.Path
         The launch's output.
+
     """
 
     code: int
@@ -130,9 +135,12 @@ class GraphRun:
 
 
 def recorded_topics() -> List[str]:
-    """The topics a bag needs for the report: every joint's controller_state and
-    effort_command, ``/clock`` and ``/gait/mode`` (``/joint_states`` the simulator waits for
-    itself)."""
+    """
+    Return the topics a bag needs for the report.
+
+    Every joint's controller_state and effort_command, ``/clock`` and ``/gait/mode``
+    (``/joint_states`` the simulator waits for itself).
+    """
     from exo_description.model import ACTUATED_JOINTS
     from exo_graph import contract
     topics = [contract.CLOCK_TOPIC, contract.MODE_TOPIC]
@@ -145,7 +153,8 @@ def run_graph(cmd: Sequence[str], *, duration: float, intention_at: Optional[flo
               log_path: os.PathLike, observer: str = OBSERVER, collect: bool = True,
               recorder: Optional[str] = None,
               say: Optional[Callable[[str], None]] = None) -> GraphRun:
-    """Run one lockstep launch with an observer node; publish the intention; show progress.
+    """
+    Run one lockstep launch with an observer node; publish the intention; show progress.
 
     rclpy must be initialised by the caller (the default context); the observer node is
     created and destroyed here. Blocks until the launch has exited.
@@ -177,6 +186,7 @@ def run_graph(cmd: Sequence[str], *, duration: float, intention_at: Optional[flo
     ------
     KeyboardInterrupt
         After forwarding SIGINT to the launch and waiting for it (30 s).
+
     """
     say = say or _stderr('main_job')
     watcher = _Observer(observer, collect=collect, intention_at=intention_at,
@@ -201,7 +211,8 @@ def run_graph(cmd: Sequence[str], *, duration: float, intention_at: Optional[flo
 
 
 class _Observer:
-    """:func:`run_graph`'s node: holds step 0, sends the intention, shows progress, collects.
+    """
+    :func:`run_graph`'s node: holds step 0, sends the intention, shows progress, collects.
 
     Step 0 is held (the simulator's ``wait_for`` needs this node's ``/joint_states``
     subscription) until the intention can be delivered (``/gait/intention`` is volatile: the
@@ -318,7 +329,7 @@ class _Observer:
 
 
 def switch_time_from_log(log_path: os.PathLike) -> Optional[float]:
-    """The gait node's logged switch time Ts (sim s), or None if the log has none."""
+    """Return the gait node's logged switch time Ts (sim s), or None if the log has none."""
     switch = None
     for line in Path(log_path).read_text().splitlines():
         if _SWITCH_LINE in line:

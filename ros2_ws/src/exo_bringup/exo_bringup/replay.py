@@ -1,4 +1,5 @@
-"""Replay-driven regression: drive a fresh controller layer from a recorded bag, compare efforts.
+"""
+Replay-driven regression: drive a fresh controller layer from a recorded bag, compare efforts.
 
 ``replay BAG [--controller NAME] [--joints J ...] [--tolerance 0] [--switch-at S]
 [--timeout 10] [--startup-timeout 60] [--ros-args ...]``
@@ -50,6 +51,8 @@ refused).
 from __future__ import annotations
 
 import argparse
+from collections import deque
+from dataclasses import dataclass, field
 import math
 import os
 import signal
@@ -57,8 +60,6 @@ import struct
 import subprocess
 import sys
 import threading
-from collections import deque
-from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from exo_description.model import ACTUATED_JOINTS
@@ -89,7 +90,8 @@ class ReplayError(Exception):
 
 @dataclass
 class Recording:
-    """What a replay needs from a bag.
+    """
+    What a replay needs from a bag.
 
     Attributes
     ----------
@@ -108,6 +110,7 @@ class Recording:
         ``recorded``, ``regenerated`` or ``controller_state``.
     notes : list of str
         Things worth telling the user (e.g. steps left out at the end).
+
     """
 
     path: str
@@ -124,7 +127,8 @@ class Recording:
 
 
 def efforts_equal(recorded: float, replayed: float, tolerance: float = 0.0) -> bool:
-    """Whether a replayed effort equals the recorded one.
+    """
+    Whether a replayed effort equals the recorded one.
 
     ``tolerance == 0``: the float64 bit patterns are equal (``0.0`` and ``-0.0`` differ, a
     NaN equals only the same NaN). ``tolerance > 0``: ``|recorded - replayed| <= tolerance``,
@@ -154,7 +158,8 @@ def _check_type(path: str, topics: dict, topic: str, type_name: str) -> None:
 def load_recording(path, *, joints: Optional[Sequence[str]] = None,
                    controller: str = 'mfanftsmc',
                    switch_at: Optional[float] = None, gait_config=None) -> Recording:
-    """Read the steps, the recorded efforts and the reference of a bag.
+    """
+    Read the steps, the recorded efforts and the reference of a bag.
 
     Parameters
     ----------
@@ -180,6 +185,7 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
     ------
     ReplayError
         One line naming the bag (or option) and the problem.
+
     """
     from exo_bag import BagError, open_bag
 
@@ -221,7 +227,7 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
 
 
 def _select_joints(path, topics, joints) -> List[str]:
-    """The joints to replay (canonical order): those asked for, else all with commands."""
+    """Return the joints to replay (canonical order): those asked for, else all with commands."""
     from exo_graph import contract
     _check_type(path, topics, contract.JOINT_STATES_TOPIC, contract.JOINT_STATES_TYPE)
     _check_type(path, topics, contract.REFERENCE_TOPIC, contract.REFERENCE_TYPE)
@@ -253,8 +259,11 @@ def _select_joints(path, topics, joints) -> List[str]:
 
 
 def _reference_mode(path, topics, switch_at, controller) -> Tuple[str, bool]:
-    """``(mode, has_reference)``: the reference ``recorded``, ``regenerated`` or rebuilt from
-    ``controller_state``."""
+    """
+    Return ``(mode, has_reference)``.
+
+    The reference is ``recorded``, ``regenerated`` or rebuilt from ``controller_state``.
+    """
     from exo_control.laws import CONTROLLERS
     from exo_graph import contract
     has_reference = bool(topics.get(contract.REFERENCE_TOPIC)) and \
@@ -275,7 +284,7 @@ def _reference_mode(path, topics, switch_at, controller) -> Tuple[str, bool]:
 
 
 def _read_messages(reader, path, topics, selected, mode, has_reference):
-    """``(steps, efforts, controller_state rows, command order, reference chunks)``."""
+    """Return ``(steps, efforts, controller_state rows, command order, reference chunks)``."""
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
     from exo_bag import BagError
@@ -358,7 +367,8 @@ def _recorded_chunks(path: str, raw_chunks: List[bytes]) -> List[Tuple[int, int,
 
 
 def _reference_rows(path, joints, stamps, cmd_order, ctrl_rows, *, required: bool):
-    """Per joint, ``(q_d, qdot_d)`` of each replayed step from the recorded controller_state.
+    """
+    Per joint, ``(q_d, qdot_d)`` of each replayed step from the recorded controller_state.
 
     The i-th controller_state of a joint belongs to its i-th effort command (both are published
     by the same step). Returns None for a joint without controller_state when not ``required``.
@@ -480,7 +490,7 @@ def _check_coverage(path: str, recording: Recording) -> None:
 
 def controller_command(controller: str, joints: Sequence[str],
                        ros_args: Sequence[str] = (), scenario: Optional[str] = None) -> List[str]:
-    """The command line of the controller process (what ``ros2 run`` would execute)."""
+    """Return the command line of the controller process (what ``ros2 run`` would execute)."""
     from ament_index_python.packages import PackageNotFoundError, get_package_prefix
     try:
         prefix = get_package_prefix('exo_control')
@@ -498,7 +508,8 @@ def controller_command(controller: str, joints: Sequence[str],
 
 
 class ControllerProcess:
-    """The controller layer under test: a child process whose output goes to our stderr.
+    """
+    The controller layer under test: a child process whose output goes to our stderr.
 
     It stays in this process's group, so a terminal Ctrl-C or a kill of the group reaches it.
     """
@@ -522,7 +533,7 @@ class ControllerProcess:
         return self.popen.poll()
 
     def error_line(self) -> str:
-        """The child's last line that looks like an error (else its last line)."""
+        """Return the child's last line that looks like an error (else its last line)."""
         self._reader.join(timeout=1.0)
         lines = [line for line in self.tail if line.strip()]
         for line in reversed(lines):
@@ -558,13 +569,12 @@ class Outcome:
     verdict: bool = False
 
 
-
-
 # --------------------------------------------------------------------------------------------
 # Command line
 # --------------------------------------------------------------------------------------------
 
 class _Parser(argparse.ArgumentParser):
+
     def error(self, message):  # one line, exit 2 (argparse prints the usage too)
         raise ReplayError(message)
 
@@ -573,13 +583,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description='Drive a fresh controller layer from a recorded bag '
                      'and compare its effort commands with the recorded ones (everything after '
                      '--ros-args goes to the controller process).')
-    parser.add_argument('bag', metavar='BAG', help='graph bag folder or the experiment\'s '
+    parser.add_argument('bag', metavar='BAG', help="graph bag folder or the experiment's "
                         'DIR/run.mcap')
     parser.add_argument('--controller', default=None,
                         help="control law of the replayed controllers (default: the bag's, "
-                             "from its metadata, else mfanftsmc)")
+                             'from its metadata, else mfanftsmc)')
     parser.add_argument('--scenario', default=None,
-                        help="scenario whose gains (and gait, for --switch-at) the replay uses "
+                        help='scenario whose gains (and gait, for --switch-at) the replay uses '
                              "(default: the bag's, from its metadata, else rehab)")
     parser.add_argument('--joints', nargs='+', metavar='JOINT',
                         help='replay only these actuated joints (default: all recorded)')
@@ -589,7 +599,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help='bags without /gait/reference: regenerate it with exo_gait and '
                              'this switch time (s; negative: no switch)')
     parser.add_argument('--timeout', type=float, default=DEFAULT_TIMEOUT_S,
-                        help='wall seconds to wait for a step\'s commands (default 10)')
+                        help="wall seconds to wait for a step's commands (default 10)")
     parser.add_argument('--startup-timeout', type=float, default=DEFAULT_STARTUP_TIMEOUT_S,
                         help='wall seconds to wait for the controllers (default 60)')
     parser.add_argument('--progress', type=float, default=DEFAULT_PROGRESS_S,
@@ -598,8 +608,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def split_ros_args(argv: Sequence[str]) -> Tuple[List[str], List[str]]:
-    """``(own arguments, controller ROS arguments)``: everything from ``--ros-args`` on goes to
-    the controller process."""
+    """
+    Return ``(own arguments, controller ROS arguments)``.
+
+    Everything from ``--ros-args`` on goes to the controller process.
+    """
     argv = list(argv)
     if '--ros-args' in argv:
         i = argv.index('--ros-args')
@@ -644,8 +657,12 @@ def parse_args(argv: Sequence[str]):
 
 
 def recorded_setup(path, controller: Optional[str], scenario: Optional[str]):
-    """``(law, Scenario, note)`` of a replay: the options, else the bag's metadata, else the
-    defaults; ``note`` says when the bag named no scenario."""
+    """
+    Return ``(law, Scenario, note)`` of a replay.
+
+    From the options, else the bag's metadata, else the defaults; ``note`` says when the bag named
+    no scenario.
+    """
     from exo_bag import BagError, open_bag
     from exo_control.laws import controller_names
     from exo_description.scenario import DEFAULT_SCENARIO, ScenarioError, load_scenario

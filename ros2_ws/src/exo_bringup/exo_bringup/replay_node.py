@@ -1,4 +1,5 @@
-"""The replay's node: publishes a recording's steps one at a time and checks the answers.
+"""
+The replay's node: publishes a recording's steps one at a time and checks the answers.
 
 Used by :mod:`exo_bringup.replay` (``ros2 run exo_bringup replay``), which loads the recording,
 starts the controller process and spins this node; it imports rclpy, the replay module does
@@ -18,8 +19,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from exo_bringup.replay import (LOOKAHEAD_NS, PROG, WATCHDOG_PERIOD_S, ControllerProcess,
-                                Outcome, Recording, _fmt_t, efforts_equal)
+from exo_bringup.replay import (_fmt_t, ControllerProcess, efforts_equal, LOOKAHEAD_NS, Outcome,
+                                PROG, Recording, WATCHDOG_PERIOD_S)
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph.stamps import stamp_ns_of, time_msg
@@ -80,7 +81,8 @@ class ReplayNode(Node):
         ref_subs = {i.node_name for i in
                     self.get_subscriptions_info_by_topic(contract.REFERENCE_TOPIC)}
         missing = [j for j in self.joints
-                   if contract.controller_node_name(j) not in state_subs or contract.controller_node_name(j) not in ref_subs
+                   if contract.controller_node_name(j) not in state_subs
+                   or contract.controller_node_name(j) not in ref_subs
                    or self.cmd_subs[j].get_publisher_count() < 1]
         if not missing and (self.state_pub.get_subscription_count() < len(self.joints)
                             or self.ref_pub.get_subscription_count() < len(self.joints)):
@@ -195,4 +197,3 @@ class ReplayNode(Node):
     def _finish(self, code: int, line: str, verdict: bool = False) -> None:
         if self.outcome is None:
             self.outcome = Outcome(code, line, verdict)
-

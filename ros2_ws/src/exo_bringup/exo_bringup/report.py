@@ -1,4 +1,5 @@
-"""``report BAG[=LABEL]... --out DIR``: metrics, figures and an HTML page from the project's bags.
+"""
+``report BAG[=LABEL]... --out DIR``: metrics, figures and an HTML page from the project's bags.
 
 Reads MCAP bags written through :mod:`exo_bag` (the in-process ``experiment`` or the
 graph's recorder) and writes into ``DIR``:
@@ -28,15 +29,15 @@ message); 2 for a usage error, an unreadable bag or a bag of another robot or co
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
+from functools import reduce
 import html
 import json
 import math
 import os
+from pathlib import Path
 import sys
 import time
-from dataclasses import dataclass, field
-from functools import reduce
-from pathlib import Path
 from types import SimpleNamespace
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
@@ -45,10 +46,10 @@ import numpy as np
 from exo_bringup import figures
 from exo_bringup.figures import AXES, FIGURES, Series, Switch
 from exo_description.model import ACTUATED_JOINTS, ACTUATED_LEG_JOINTS, ALL_JOINTS, SIDES
-from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, CONTROLLER_STATE_TYPE,
-                                EFFORT_COMMAND_TYPE, JOINT_STATES_TOPIC, JOINT_STATES_TYPE,
-                                MODE_TOPIC, MODE_TYPE, MODES, controller_state_topic,
-                                effort_command_topic)
+from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, controller_state_topic,
+                                CONTROLLER_STATE_TYPE, effort_command_topic, EFFORT_COMMAND_TYPE,
+                                JOINT_STATES_TOPIC, JOINT_STATES_TYPE, MODE_TOPIC, MODE_TYPE,
+                                MODES)
 
 __all__ = ['ReportError', 'Run', 'main', 'parse_bag_arg', 'default_label', 'parse_zoom',
            'pair_stamps', 'stamps_from_log', 'align', 'switch_from_modes', 'ratio',
@@ -81,7 +82,8 @@ def _field_names() -> Tuple[str, ...]:
 # ----------------------------------------------------------------------------------------------
 
 def parse_bag_arg(arg: str) -> Tuple[str, Optional[str]]:
-    """Split ``BAG[=LABEL]`` into (path, label or None).
+    """
+    Split ``BAG[=LABEL]`` into (path, label or None).
 
     An argument that names an existing path is a path even if it contains ``=``.
     """
@@ -96,7 +98,7 @@ def parse_bag_arg(arg: str) -> Tuple[str, Optional[str]]:
 
 
 def default_label(path: str) -> str:
-    """The bag folder's name, a bare file's stem; for ``DIR/run.mcap`` DIR's name."""
+    """Return the bag folder's name, a bare file's stem; for ``DIR/run.mcap`` DIR's name."""
     p = Path(os.path.abspath(path))
     if p.is_dir() or p.suffix != '.mcap':
         return p.name
@@ -130,7 +132,7 @@ def _parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog=PROG,
         description='Turn exoskeleton MCAP bags into metrics.json, figures (fig6-fig9, '
-                    'counterparts of the paper\'s) and report.html.')
+                    "counterparts of the paper's) and report.html.")
     parser.add_argument('bags', nargs='+', metavar='BAG[=LABEL]',
                         help='bag folder or .mcap file, optionally =LABEL (legend and '
                              'metrics key; default: the folder name, or the stem of the file; '
@@ -146,7 +148,7 @@ def _parser() -> argparse.ArgumentParser:
                         help='transient length with --switch-at (default: the gait YAML)')
     parser.add_argument('--gains', default=None, metavar='FILE',
                         help='controller gains YAML for the torque limits (default: '
-                             'exo_control\'s controllers.yaml)')
+                             "exo_control's controllers.yaml)")
     parser.add_argument('--overwrite', action='store_true',
                         help='replace the report files of an existing DIR')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
@@ -194,7 +196,8 @@ def _check_out(out: str, overwrite: bool) -> Path:
 
 def pair_stamps(cs_publish: np.ndarray, cmd_publish: np.ndarray,
                 cmd_stamp: np.ndarray) -> Optional[np.ndarray]:
-    """Stamps of controller_state rows from their joint's effort commands, by publish time.
+    """
+    Stamps of controller_state rows from their joint's effort commands, by publish time.
 
     Each controller_state is published right after the effort command of the same step, so its
     partner is the command with the latest publish time not after its own.
@@ -211,6 +214,7 @@ def pair_stamps(cs_publish: np.ndarray, cmd_publish: np.ndarray,
     numpy.ndarray of int64, shape (N,), or None
         The stamps; None when the pairing is not one-to-one (no command before a row, or two
         rows on one command: publish times are missing or coarse).
+
     """
     cs_publish = np.asarray(cs_publish, dtype=np.int64)
     cmd_publish = np.asarray(cmd_publish, dtype=np.int64)
@@ -225,7 +229,8 @@ def pair_stamps(cs_publish: np.ndarray, cmd_publish: np.ndarray,
 
 
 def stamps_from_log(log: np.ndarray, ref_log: np.ndarray, ref_stamp: np.ndarray) -> np.ndarray:
-    """Stamp of the latest reference message received at or before each log time.
+    """
+    Stamp of the latest reference message received at or before each log time.
 
     Parameters
     ----------
@@ -238,6 +243,7 @@ def stamps_from_log(log: np.ndarray, ref_log: np.ndarray, ref_stamp: np.ndarray)
     -------
     numpy.ndarray of int64, shape (N,)
         Stamps; -1 where no reference message came before.
+
     """
     log = np.asarray(log, dtype=np.int64)
     ref_log = np.asarray(ref_log, dtype=np.int64)
@@ -253,7 +259,8 @@ def stamps_from_log(log: np.ndarray, ref_log: np.ndarray, ref_stamp: np.ndarray)
 
 def align(stamps: Mapping[str, np.ndarray], rows: Mapping[str, np.ndarray]
           ) -> Tuple[np.ndarray, Dict[str, np.ndarray], Dict[str, int]]:
-    """Rows of all joints on their common stamps.
+    """
+    Rows of all joints on their common stamps.
 
     A stamp seen twice for one joint keeps the later row; negative stamps are dropped.
 
@@ -269,6 +276,7 @@ def align(stamps: Mapping[str, np.ndarray], rows: Mapping[str, np.ndarray]
     (numpy.ndarray, dict, dict)
         The sorted common stamps (K,), joint -> rows (K, F) and joint -> number of its rows
         left out.
+
     """
     unique = {}
     for joint, s in stamps.items():
@@ -289,7 +297,8 @@ def align(stamps: Mapping[str, np.ndarray], rows: Mapping[str, np.ndarray]
 
 def switch_from_modes(times_s: Sequence[float], modes: Sequence[str]
                       ) -> Tuple[Optional[Switch], str]:
-    """The mode switch from the ``/gait/mode`` messages (in time order).
+    """
+    Return the mode switch from the ``/gait/mode`` messages (in time order).
 
     ``Ts`` is the time of the first ``transition`` after ``slow``, ``Ts + T0`` the first
     ``fast`` after it (T0 None if the bag ends before). A ``fast`` right after ``slow`` gives
@@ -299,6 +308,7 @@ def switch_from_modes(times_s: Sequence[float], modes: Sequence[str]
     -------
     (Switch or None, str)
         The switch and a note saying how it was found or why not.
+
     """
     seq = [(float(t), m) for t, m in zip(times_s, modes) if m in MODES]
     if not seq:
@@ -333,13 +343,15 @@ def ratio(value, reference) -> Optional[float]:
 
 
 def ratios(first: Mapping, other: Mapping) -> dict:
-    """Ratios of one bag's metrics to the reference bag's (joints and feet present in both).
+    """
+    Ratios of one bag's metrics to the reference bag's (joints and feet present in both).
 
     Returns
     -------
     dict
         ``{"joints": {joint: {metric: ratio}}, "feet": {side: {"max_abs_m": [x, y, z],
         "rms_m": [x, y, z]}}}``.
+
     """
     joints = {}
     for joint, ref in first.get('joints', {}).items():
@@ -362,7 +374,8 @@ def ratios(first: Mapping, other: Mapping) -> dict:
 
 @dataclass
 class Run:
-    """One bag, read and aligned.
+    """
+    One bag, read and aligned.
 
     Attributes
     ----------
@@ -386,6 +399,7 @@ class Run:
     notes : list of str
     custom_data : dict
         The bag's rosbag2 ``custom_data`` (``scenario``, ``controller`` of the run).
+
     """
 
     label: str
@@ -404,7 +418,7 @@ class Run:
 
     @property
     def scenario(self) -> Optional[str]:
-        """The run's scenario from the bag's metadata (None when the bag does not say)."""
+        """Return the run's scenario from the bag's metadata (None when the bag does not say)."""
         return self.custom_data.get('scenario')
 
     @property
@@ -437,6 +451,7 @@ def _check_layout(path: str, topic: str, msg, label: str, width: int) -> None:
 
 
 class _Progress:
+
     def __init__(self, path: str, total: int, quiet: bool):
         self.path, self.total, self.quiet = path, total, quiet
         self.step = max(1, total // PROGRESS_STEPS)
@@ -454,13 +469,15 @@ class _Progress:
 
 def read_run(path: str, label: str, *, quiet: bool = False, switch_at: Optional[float] = None,
              transient: Optional[float] = None) -> Run:
-    """Read one bag into a :class:`Run`.
+    """
+    Read one bag into a :class:`Run`.
 
     Parameters
     ----------
     path : str
         Bag folder or ``.mcap`` file.
     label : str
+        The run's name in the report.
     quiet : bool
         No progress lines on stderr.
     switch_at, transient : float, optional
@@ -472,6 +489,7 @@ def read_run(path: str, label: str, *, quiet: bool = False, switch_at: Optional[
         Unreadable bag (missing, not MCAP, truncated, not ros2), a bag of another robot (no
         ``/joint_states`` with this robot's joints) or controller layout, or a bag without any
         actuated joint's controller_state (no metrics).
+
     """
     from exo_bag import BagError, open_bag
     try:
@@ -509,7 +527,7 @@ def _read(bag, path, label, quiet, switch_at, transient) -> Run:
 
 
 def _select_topics(bag, path, notes: List[str]) -> SimpleNamespace:
-    """The topics to read: controller_state (required), effort_command, mode and clock."""
+    """Return the topics to read: controller_state (required), effort_command, mode and clock."""
     topics = bag.topics
     js = topics.get(JOINT_STATES_TOPIC)
     if js is None or js.count == 0:
@@ -658,7 +676,7 @@ def _check_room(path, topic: str, k: int, array) -> None:
 
 
 def _time_axis(path, sel, raw):
-    """``(common stamps, records, dropped, dt, timing)``: the rows on one sim-time axis."""
+    """Return ``(common stamps, records, dropped, dt, timing)``: the rows on one sim-time axis."""
     stamps, rows = {}, {}
     paired, by_log = [], []
     for topic, joint in sel.cs_topic.items():
@@ -733,7 +751,11 @@ def _series(run: Run, dh) -> Series:
 
 
 def bag_metrics(run: Run, tau_max: Mapping[str, float], dh) -> dict:
-    """The metrics.json entry of one bag (through :func:`exo_control.metrics.run_metrics`)."""
+    """
+    Return the metrics.json entry of one bag.
+
+    Computed through :func:`exo_control.metrics.run_metrics`.
+    """
     from exo_control.metrics import run_metrics
     sw = run.switch
     # samples before the switch (slow mode); the whole run when the switch is unknown
@@ -781,7 +803,7 @@ th { background: #eee; } td.name, th.name { text-align: left; }
 figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { font-size: 0.9em; color: #444; } .skipped { color: #a40; }
 ul.notes li { font-size: 0.9em; }
-"""
+"""  # noqa: E501 - one CSS line (h1, h2) of 100 characters, kept byte-identical
 
 _FIGURE_CAPTIONS = {
     'fig6': 'Fig. 6 counterpart: left ankle path in the sagittal plane (D-H y vertical vs z '
@@ -856,7 +878,7 @@ def _ratio_section(doc: dict) -> str:
     e = html.escape
     ref = doc['reference']
     out = [f'<h2>Ratios to the first bag ({e(ref)})</h2>',
-           '<p>Each value is this bag\'s metric divided by the first bag\'s (below 1: smaller '
+           "<p>Each value is this bag's metric divided by the first bag's (below 1: smaller "
            'than the reference). x-axis ankle errors are usually at rounding level, so their '
            'ratios carry no meaning.</p>']
     for label, r in doc['ratios'].items():
@@ -881,7 +903,8 @@ def _scenario_text(doc: Mapping) -> str:
 
 
 def render_html(doc: dict, made: Mapping[str, str], skipped: Mapping[str, str]) -> str:
-    """The report page.
+    """
+    Render the report page.
 
     Parameters
     ----------
@@ -891,6 +914,7 @@ def render_html(doc: dict, made: Mapping[str, str], skipped: Mapping[str, str]) 
         Figure name -> PNG file name (relative to the page) of the figures written.
     skipped : mapping
         Figure name -> why it was not made.
+
     """
     e = html.escape
     parts = ['<!DOCTYPE html>', '<html lang="en">', '<head>', '<meta charset="utf-8">',
@@ -977,7 +1001,7 @@ def _run(ns) -> int:
     t_lo = min(float(r.t[0]) for r in runs)
     t_hi = max(float(r.t[-1]) for r in runs)
     if zoom is not None and (zoom[1] <= t_lo or zoom[0] >= t_hi):
-        raise ReportError(f'--zoom {ns.zoom}: outside the bags\' time range '
+        raise ReportError(f"--zoom {ns.zoom}: outside the bags' time range "
                           f'{t_lo:.3f}-{t_hi:.3f} s')
 
     notes: List[str] = []
@@ -1008,7 +1032,7 @@ def _run(ns) -> int:
         others = {r.switch.time_s for r in runs if r.switch is not None}
         if len(others) > 1:
             notes.append(f'switch times differ between bags; the dotted lines show '
-                         f'{owner.label}\'s')
+                         f"{owner.label}'s")
 
     out.mkdir(parents=True, exist_ok=True)
     for name in REPORT_FILES:

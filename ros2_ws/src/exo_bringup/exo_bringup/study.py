@@ -1,4 +1,5 @@
-"""The comparison study: every scenario, gain set and law on the lockstep graph, run on Ray.
+"""
+The comparison study: every scenario, gain set and law on the lockstep graph, run on Ray.
 
 ``study [--out DIR] [--scenarios rehab,paper] [--gain-sets tuned,table3]
 [--controllers mfc,nftsmc,mfanftsmc,tde2] [--robustness] [--noise-seeds 5] [--workers 1]
@@ -56,10 +57,13 @@ Exit codes: 0 done; 1 a run or the report failed (the message names the run and 
 from __future__ import annotations
 
 import argparse
+from dataclasses import asdict, dataclass
+from datetime import datetime, timezone
 import hashlib
 import json
 import math
 import os
+from pathlib import Path
 import shutil
 import signal
 import socket
@@ -67,13 +71,10 @@ import statistics
 import sys
 import threading
 import time
-from dataclasses import asdict, dataclass
-from datetime import datetime, timezone
-from pathlib import Path
 from types import SimpleNamespace
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
-from exo_bringup.main_job import (RECORDER_NODE, launch_command, recorded_topics, run_graph,
+from exo_bringup.main_job import (launch_command, recorded_topics, RECORDER_NODE, run_graph,
                                   switch_time_from_log)
 
 __all__ = ['StudyError', 'RunSpec', 'plan_runs', 'robustness_group', 'assign_domains',
@@ -91,8 +92,8 @@ DEFAULT_GAIN_SETS = ('tuned', 'table3')
 GAIN_SET_TEXT = {
     'table3': "the paper's Table 3 (`exo_control/config/controllers.yaml`) for every law",
     'tuned': "each law's tuned gains for the scenario "
-             "(`exo_control/config/tuned/<scenario>/<law>.yaml`, from `ros2 run exo_control "
-             "tune`)",
+             '(`exo_control/config/tuned/<scenario>/<law>.yaml`, from `ros2 run exo_control '
+             'tune`)',
 }
 #: The two controllers of the paper's comparison (MFANFTSMC against MFC).
 PAPER_PAIR = ('mfanftsmc', 'mfc')
@@ -144,7 +145,8 @@ class StudyError(Exception):
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run of the study.
+    """
+    One run of the study.
 
     Attributes
     ----------
@@ -162,6 +164,7 @@ class RunSpec:
     noise_q_std, noise_qdot_std : float
         Sensor noise on the published q (rad) and qdot (rad/s).
     noise_seed : int
+
     """
 
     label: str
@@ -185,7 +188,7 @@ class RunSpec:
         return f'{self.scenario}_{self.gain_set}_{self.controller}'
 
     def launch_args(self) -> List[str]:
-        """The launch arguments beyond the controller, scenario, gains and duration."""
+        """Return the launch arguments beyond the controller, scenario, gains and duration."""
         return [f'body_mass:={self.body_mass}', f'noise_q_std:={self.noise_q_std}',
                 f'noise_qdot_std:={self.noise_qdot_std}', f'noise_seed:={self.noise_seed}']
 
@@ -245,8 +248,11 @@ def parse_gain_sets(text: str) -> Tuple[str, ...]:
 
 
 def robustness_group(scenarios: Sequence[str], gain_sets: Sequence[str]) -> Tuple[str, str]:
-    """(scenario, gain set) of the robustness runs: the first scenario, tuned gains if
-    ``tuned`` is among the gain sets, else the first gain set."""
+    """
+    Return (scenario, gain set) of the robustness runs.
+
+    The first scenario, tuned gains if ``tuned`` is among the gain sets, else the first gain set.
+    """
     return scenarios[0], ('tuned' if 'tuned' in gain_sets else gain_sets[0])
 
 
@@ -254,9 +260,12 @@ def plan_runs(controllers: Sequence[str], robustness: bool, *,
               scenarios: Sequence[str] = DEFAULT_SCENARIOS,
               gain_sets: Sequence[str] = DEFAULT_GAIN_SETS,
               noise_seeds: int = DEFAULT_NOISE_SEEDS) -> List[RunSpec]:
-    """The study's runs, in order: the nominal runs (scenario, then gain set, then law), then
-    the robustness runs (law by law: mass -30 %, mass +30 %, noise seeds 1..``noise_seeds``)
-    of :func:`robustness_group`."""
+    """
+    Return the study's runs, in order.
+
+    The nominal runs (scenario, then gain set, then law), then the robustness runs (law by law:
+    mass -30 %, mass +30 %, noise seeds 1..``noise_seeds``) of :func:`robustness_group`.
+    """
     if noise_seeds < 1:
         raise StudyError(f'--noise-seeds {noise_seeds}: expected >= 1')
     runs = [RunSpec(label=f'{s}_{g}_{c}', controller=c, scenario=s, gain_set=g)
@@ -276,8 +285,11 @@ def plan_runs(controllers: Sequence[str], robustness: bool, *,
 
 
 def default_domain_base(env: Optional[Mapping[str, str]] = None) -> int:
-    """The first run's ROS domain unless ``--domain-base`` says: the environment's
-    ``ROS_DOMAIN_ID`` + 1 (wrapped into 0..232), 1 when it is unset."""
+    """
+    Return the first run's ROS domain unless ``--domain-base`` says.
+
+    The environment's ``ROS_DOMAIN_ID`` + 1 (wrapped into 0..232), 1 when it is unset.
+    """
     env = os.environ if env is None else env
     text = env.get('ROS_DOMAIN_ID', '').strip()
     if not text:
@@ -291,13 +303,17 @@ def default_domain_base(env: Optional[Mapping[str, str]] = None) -> int:
 
 
 def assign_domains(n: int, base: int) -> List[int]:
-    """The ROS domain of each of ``n`` runs: ``base``, ``base + 1``, ... wrapping inside
-    :data:`DOMAIN_MIN`..:data:`DOMAIN_MAX`; all distinct.
+    """
+    Return the ROS domain of each of ``n`` runs.
+
+    ``base``, ``base + 1``, ... wrapping inside :data:`DOMAIN_MIN`..:data:`DOMAIN_MAX`; all
+    distinct.
 
     Raises
     ------
     StudyError
         If ``base`` is outside the range or there are more runs than domains.
+
     """
     if not DOMAIN_MIN <= base <= DOMAIN_MAX:
         raise StudyError(f'--domain-base {base}: expected {DOMAIN_MIN}..{DOMAIN_MAX}')
@@ -308,7 +324,7 @@ def assign_domains(n: int, base: int) -> List[int]:
 
 
 def gains_file(scenario: str, gain_set: str, law: str) -> Path:
-    """The gains file of a run (it may not exist for ``tuned``)."""
+    """Return the gains file of a run (it may not exist for ``tuned``)."""
     from exo_description.scenario import table3_gains_path, tuned_gains_path
     return table3_gains_path() if gain_set == 'table3' else tuned_gains_path(scenario, law)
 
@@ -358,7 +374,8 @@ def _marker_positions(text: str, where: str) -> Tuple[int, int]:
 
 
 def replace_section(text: str, section: str, where: str = 'README') -> str:
-    """``text`` with the part between the results markers replaced by ``section``.
+    """
+    ``text`` with the part between the results markers replaced by ``section``.
 
     The markers stay; the section sits on its own lines between them.
 
@@ -366,6 +383,7 @@ def replace_section(text: str, section: str, where: str = 'README') -> str:
     ------
     StudyError
         Unless each marker occurs exactly once, begin before end.
+
     """
     b, e = _marker_positions(text, where)
     return (text[:b + len(MARKER_BEGIN)] + '\n' + section.strip('\n') + '\n'
@@ -420,7 +438,8 @@ def mean_std(values: Sequence[float]) -> Tuple[float, Optional[float]]:
 
 
 def claim_verdict(ratios: Mapping[str, Mapping[str, Optional[float]]]) -> Dict[str, object]:
-    """Whether MFANFTSMC/MFC ratios meet the paper's claim.
+    """
+    Whether MFANFTSMC/MFC ratios meet the paper's claim.
 
     Parameters
     ----------
@@ -434,6 +453,7 @@ def claim_verdict(ratios: Mapping[str, Mapping[str, Optional[float]]]) -> Dict[s
         ``{"left": bool, "right": bool, "overall": "yes" | "partly" | "no"}``: a foot meets the
         claim when its y and z ratios are both within :data:`CLAIM`: below 0.5 on the left
         ("more than 50 % lower"), at most 0.3 on the right ("70-80 % lower").
+
     """
     out: Dict[str, object] = {}
     for side, limit in CLAIM.items():
@@ -516,7 +536,8 @@ def _limit_summary(group: Tuple[str, str], runs: Sequence[RunSpec], bags: Mappin
 def render_results(doc: Mapping, runs: Sequence[RunSpec], meta: Mapping, *,
                    figures: Sequence[Tuple[str, str, str]], level: int = 2,
                    title: Optional[str] = None) -> str:
-    """The results as markdown; every number from ``doc``.
+    """
+    Render the results as markdown; every number from ``doc``.
 
     Parameters
     ----------
@@ -535,6 +556,7 @@ def render_results(doc: Mapping, runs: Sequence[RunSpec], meta: Mapping, *,
         Heading level of the sections (2 in a file of its own, 3 inside the README).
     title : str, optional
         A first-level title (for a file of its own).
+
     """
     h = '#' * level
     bags = doc['bags']
@@ -563,7 +585,8 @@ def _how_section(ctx) -> List[str]:
     out: List[str] = []
     out += [
         f'Generated by `{ctx.meta["command"]}` ({ctx.meta["date"]}). Each run is one law on the '
-        f'lockstep ROS graph (its own ROS domain, run as a Ray task): {ctx.meta["duration"]:g} s of '
+        'lockstep ROS graph (its own ROS domain, run as a Ray task): '
+        f'{ctx.meta["duration"]:g} s of '
         f'sim time, slow gait, a real `fast` message on `/gait/intention` at sim t = '
         f'{ctx.meta["intention_at"]:g} s (Ts below is the switch the gait then scheduled, from '
         f'`/gait/mode`), every topic recorded to an MCAP bag and analysed by `report` (every '
@@ -576,19 +599,20 @@ def _how_section(ctx) -> List[str]:
         out.append(f'- gains `{g}`: {GAIN_SET_TEXT[g]}')
     if ctx.robust:
         rg = ctx.robust[0].group
-        out.append(f'- robustness ({_group_name(rg)}, no retuning): the wearer\'s mass -30 % and '
+        out.append(f"- robustness ({_group_name(rg)}, no retuning): the wearer's mass -30 % and "
                    f'+30 % (52.5 / 97.5 kg instead of 75 kg); sensor noise of std '
                    f'{NOISE_STD[0]:g} rad on q and {NOISE_STD[1]:g} rad/s on qdot (the '
-                   f'controllers see the noisy q), seeds {ctx.seeds[0]}..{ctx.seeds[-1]}, reported as '
+                   f'controllers see the noisy q), seeds {ctx.seeds[0]}..{ctx.seeds[-1]}, '
+                   'reported as '
                    f'mean ± sample standard deviation over the seeds.' if ctx.seeds else
-                   f'- robustness ({_group_name(rg)}, no retuning): the wearer\'s mass -30 % and '
+                   f"- robustness ({_group_name(rg)}, no retuning): the wearer's mass -30 % and "
                    f'+30 % (52.5 / 97.5 kg instead of 75 kg).')
     out.append('')
     return out
 
 
 def _runs_section(ctx) -> List[str]:
-    """The runs table per scenario and gain set, with the torque-limit checks."""
+    """Render the runs table per scenario and gain set, with the torque-limit checks."""
     out: List[str] = []
     out += [f'{ctx.h} Runs', '',
             'Max ankle error per foot and axis; time at the torque limit in slow mode (before '
@@ -616,7 +640,7 @@ def _runs_section(ctx) -> List[str]:
 
 
 def _joint_error_section(ctx) -> List[str]:
-    """The left leg's maximum joint errors per run."""
+    """Render the left leg's maximum joint errors per run."""
     out: List[str] = []
     out += [f'{ctx.h} Left leg: maximum joint error', '',
             '| run | ' + ' | '.join(f'{LEG_NAMES[j]} (rad)' for j in LEG) + ' |',
@@ -630,15 +654,16 @@ def _joint_error_section(ctx) -> List[str]:
 
 
 def _claim_section(ctx) -> List[str]:
-    """The MFANFTSMC/MFC ratios against the paper's claim, and the headline answer."""
+    """Render the MFANFTSMC/MFC ratios against the paper's claim, and the headline answer."""
     out: List[str] = []
-    pairs = [(g, ctx.nominal[(g, PAPER_PAIR[0])], ctx.nominal[(g, PAPER_PAIR[1])]) for g in ctx.groups
+    pairs = [(g, ctx.nominal[(g, PAPER_PAIR[0])], ctx.nominal[(g, PAPER_PAIR[1])])
+             for g in ctx.groups
              if (g, PAPER_PAIR[0]) in ctx.nominal and (g, PAPER_PAIR[1]) in ctx.nominal]
-    out += [f'{ctx.h} MFANFTSMC against MFC: the paper\'s claim', '']
+    out += [f"{ctx.h} MFANFTSMC against MFC: the paper's claim", '']
     if not pairs:
         out += ['No MFANFTSMC/MFC pair among the runs: the claim is not checked.', '']
     else:
-        out += ['The paper (section 5, Fig. 9) claims that MFANFTSMC\'s maximum ankle error is '
+        out += ["The paper (section 5, Fig. 9) claims that MFANFTSMC's maximum ankle error is "
                 f'{CLAIM_TEXT["left"]} than MFC\'s on the left foot and '
                 f'{CLAIM_TEXT["right"]} on the right foot. Ratio = max error of MFANFTSMC / '
                 'max error of MFC in the same scenario with the same gain set (below 1: '
@@ -659,7 +684,8 @@ def _claim_section(ctx) -> List[str]:
         head = tuple(ctx.meta.get('headline') or ())
         if head not in verdicts:
             head = ('rehab', 'tuned') if ('rehab', 'tuned') in verdicts else (
-                ctx.robust[0].group if ctx.robust and ctx.robust[0].group in verdicts else pairs[0][0])
+                ctx.robust[0].group if ctx.robust and ctx.robust[0].group in verdicts
+                else pairs[0][0])
         out += [_verdict_sentence(head, *verdicts[head]), '']
     return out
 
@@ -667,11 +693,12 @@ def _claim_section(ctx) -> List[str]:
 def _other_laws_section(ctx) -> List[str]:
     """NFTSMC and TDE2 against MFC."""
     out: List[str] = []
-    others = [(g, c, ctx.nominal[(g, c)], ctx.nominal[(g, 'mfc')]) for g in ctx.groups for c in OTHER_LAWS
+    others = [(g, c, ctx.nominal[(g, c)], ctx.nominal[(g, 'mfc')])
+              for g in ctx.groups for c in OTHER_LAWS
               if (g, c) in ctx.nominal and (g, 'mfc') in ctx.nominal]
     if others:
         out += [f'{ctx.h} NFTSMC and TDE2 against MFC', '',
-                'Max ankle error of the law / MFC\'s, same scenario and gain set.', '',
+                "Max ankle error of the law / MFC's, same scenario and gain set.", '',
                 '| scenario, gains | law | left y | left z | right y | right z |',
                 '|---|---|---|---|---|---|']
         for g, c, num, den in others:
@@ -683,13 +710,13 @@ def _other_laws_section(ctx) -> List[str]:
 
 
 def _robustness_section(ctx) -> List[str]:
-    """The robustness runs against their nominal runs (noise: mean ± std over seeds)."""
+    """Render the robustness runs against their nominal runs (noise: mean ± std over seeds)."""
     out: List[str] = []
     if ctx.robust:
         rg = ctx.robust[0].group
         laws = list(dict.fromkeys(r.controller for r in ctx.robust))
         out += [f'{ctx.h} Robustness ({_group_name(rg)}, no retuning)', '',
-                'Change of the maximum ankle error against the same law\'s nominal run '
+                "Change of the maximum ankle error against the same law's nominal run "
                 '(ratio - 1).', '']
         mass = [r for r in ctx.robust if r.variant != 'noise']
         spread: Dict[str, Dict[str, List[float]]] = {}
@@ -722,7 +749,7 @@ def _robustness_section(ctx) -> List[str]:
                     values = [foot_max(ctx.bags[r.label], side, a) for r in noisy]
                     mean, std = mean_std(values)
                     stats.append(f'{mean * 1e3:.1f} ± ' + ('–' if std is None
-                                                          else f'{std * 1e3:.2f}'))
+                                                           else f'{std * 1e3:.2f}'))
                     rat = _ratio(mean, None if base is None else foot_max(base, side, a))
                     changes.append(_pct(rat))
                     if rat is not None:
@@ -731,7 +758,7 @@ def _robustness_section(ctx) -> List[str]:
             out.append('')
         for c in laws:
             parts = []
-            for kind, text in (('mass', 'the wearer\'s mass -30 %/+30 %'),
+            for kind, text in (('mass', "the wearer's mass -30 %/+30 %"),
                                ('noise', 'the sensor noise (mean over the seeds)')):
                 values = spread.get(c, {}).get(kind)
                 if values:
@@ -744,7 +771,7 @@ def _robustness_section(ctx) -> List[str]:
 
 
 def _figures_section(ctx) -> List[str]:
-    """The figure links."""
+    """Render the figure links."""
     out: List[str] = []
     if ctx.figures:
         out += [f'{ctx.h} Figures', '']
@@ -770,21 +797,25 @@ class _Interrupted(Exception):
 
 
 def bag_gaps(bag: Path, steps: int) -> List[str]:
-    """Topics of :func:`recorded_topics` (and ``/joint_states``) with fewer than one message
-    per step in the bag's ``metadata.yaml``, as ``topic (count)``; empty when complete."""
+    """
+    List the topics missing messages in the bag's ``metadata.yaml``.
+
+    Topics of :func:`recorded_topics` (and ``/joint_states``) with fewer than one message per step,
+    as ``topic (count)``; empty when complete.
+    """
     import yaml
     with open(bag / 'metadata.yaml', encoding='utf-8') as stream:
         info = yaml.safe_load(stream)['rosbag2_bagfile_information']
     counts = {t['topic_metadata']['name']: int(t['message_count'])
               for t in info.get('topics_with_message_count', [])}
     per_step = [t for t in recorded_topics() if t.endswith(('controller_state',
-                                                             'effort_command'))]
+                                                            'effort_command'))]
     return [f'{t} ({counts.get(t, 0)})' for t in ['/joint_states'] + per_step
             if counts.get(t, 0) < steps]
 
 
 def _children(pid: int) -> List[int]:
-    """PIDs of the live child processes of ``pid`` (from /proc)."""
+    """Return the PIDs of the live child processes of ``pid`` (from /proc)."""
     out = []
     for entry in os.listdir('/proc'):
         if not entry.isdigit():
@@ -800,9 +831,13 @@ def _children(pid: int) -> List[int]:
 
 
 class _Stopper:
-    """In a task: watches the driver's stop flag; once it is set (or the driver is gone),
-    sends SIGINT to this process's children (the launch), SIGTERM after
-    :data:`STOP_TERM_S`, SIGKILL after :data:`STOP_KILL_S`, until the task ends."""
+    """
+    Stop the launch of a task when the driver says so.
+
+    In a task: watches the driver's stop flag; once it is set (or the driver is gone), sends SIGINT
+    to this process's children (the launch), SIGTERM after :data:`STOP_TERM_S`, SIGKILL after
+    :data:`STOP_KILL_S`, until the task ends.
+    """
 
     def __init__(self, hub) -> None:
         self.stopping = False
@@ -848,7 +883,8 @@ class _Stopper:
 
 
 def run_task(payload: Mapping, hub=None) -> dict:
-    """One run of the study: the graph on its own ROS domain, the bag check, run.json.
+    """
+    One run of the study: the graph on its own ROS domain, the bag check, run.json.
 
     Runs as a Ray task (one CPU); callable in-process too (``hub`` None: progress on stderr,
     no stop flag). It sets ``ROS_DOMAIN_ID`` (for the launch) and initialises rclpy on that
@@ -868,6 +904,7 @@ def run_task(payload: Mapping, hub=None) -> dict:
     dict
         ``{"status": "ok", "record": run.json contents}``, ``{"status": "failed", "error":
         one line}`` or ``{"status": "interrupted"}``.
+
     """
     domain = int(payload['domain'])
     os.environ['ROS_DOMAIN_ID'] = str(domain)
@@ -995,7 +1032,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog=PROG, description=__doc__.splitlines()[0])
+    p = _Parser(prog=PROG, description=__doc__.strip().splitlines()[0])
     p.add_argument('--out', default=None, metavar='DIR',
                    help='output folder (default runs/study_<UTC time>)')
     p.add_argument('--scenarios', default=','.join(DEFAULT_SCENARIOS),
@@ -1007,7 +1044,7 @@ def _parser() -> argparse.ArgumentParser:
                    help='comma-separated controllers (default %(default)s)')
     p.add_argument('--robustness', action='store_true',
                    help='also run every law of the first scenario (tuned gains if planned) '
-                        'with the wearer\'s mass -30 %% / +30 %% and with sensor noise')
+                        "with the wearer's mass -30 %% / +30 %% and with sensor noise")
     p.add_argument('--noise-seeds', type=int, default=DEFAULT_NOISE_SEEDS, metavar='N',
                    help='noise seeds 1..N of the robustness runs (default %(default)s)')
     p.add_argument('--workers', type=int, default=1, metavar='W',
@@ -1113,7 +1150,7 @@ def _wanted(spec: RunSpec, ns) -> dict:
 
 
 def _finished(run_dir: Path, spec: RunSpec, ns) -> Optional[dict]:
-    """The run record of a finished run with these settings; None if not finished."""
+    """Return the run record of a finished run with these settings; None if not finished."""
     path = run_dir / RUN_FILE
     if not path.is_file():
         return None
@@ -1246,8 +1283,11 @@ _CAPTIONS = {
 
 
 def figure_groups(specs: Sequence[RunSpec]) -> List[Tuple[str, str]]:
-    """The (scenario, gain set) groups whose nominal runs get a figure report: the
-    robustness group (the main figures) and ``paper``/``table3`` when planned."""
+    """
+    Return the (scenario, gain set) groups whose nominal runs get a figure report.
+
+    The robustness group (the main figures) and ``paper``/``table3`` when planned.
+    """
     scenarios = list(dict.fromkeys(s.scenario for s in specs))
     gain_sets = list(dict.fromkeys(s.gain_set for s in specs))
     groups = [robustness_group(scenarios, gain_sets)]
@@ -1269,7 +1309,7 @@ def _figure_sets(out: Path, groups: Sequence[Tuple[str, str]]
 
 
 def _links(md: Path) -> List[Path]:
-    """Resolved targets of the image and link references of a markdown file."""
+    """Return the resolved targets of the image and link references of a markdown file."""
     import re
     try:
         text = md.read_text(encoding='utf-8')
@@ -1342,8 +1382,8 @@ def _run(ns, args) -> int:
     groups = figure_groups(specs)
     for s, g in groups:
         _report(ns.out / f'report_{s}_{g}', [(ns.out / sp.label / 'bag', sp.label)
-                                              for sp in specs
-                                              if sp.group == (s, g) and sp.variant == 'nominal'])
+                                             for sp in specs
+                                             if sp.group == (s, g) and sp.variant == 'nominal'])
     meta = {'duration': ns.duration, 'intention_at': ns.intention_at,
             'command': _command_text(args),
             'date': _runs_date(ns.out, specs),
