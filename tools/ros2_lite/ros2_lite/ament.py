@@ -1,4 +1,5 @@
-"""Package look-up through the ament resource index (``AMENT_PREFIX_PATH``).
+"""
+Package look-up through the ament resource index (``AMENT_PREFIX_PATH``).
 
 A package exists when a prefix of ``AMENT_PREFIX_PATH`` holds
 ``share/ament_index/resource_index/packages/<name>``; its executables are the executable
@@ -57,7 +58,8 @@ def get_executable_paths(package_name: str) -> list:
 
 
 def get_executable_path(package_name: str, executable_name: str):
-    """Path of ``executable_name`` in ``package_name``, or None if the package has none.
+    """
+    Path of ``executable_name`` in ``package_name``, or None if the package has none.
 
     Raises
     ------
@@ -65,6 +67,7 @@ def get_executable_path(package_name: str, executable_name: str):
         The package is not in the ament index.
     MultipleExecutables
         Several executables of that name exist (in sub-folders of ``lib/<pkg>``).
+
     """
     matches = [p for p in get_executable_paths(package_name)
                if os.path.basename(p) == executable_name]

@@ -1,4 +1,5 @@
-"""The ``ros2`` command: verbs are loaded from the ``ros2_lite.verb`` entry points.
+"""
+The ``ros2`` command: verbs are loaded from the ``ros2_lite.verb`` entry points.
 
 Like ros2cli, the command itself is a thin dispatcher: it builds an argument parser with one
 sub-parser per verb, lets the chosen verb add its arguments, and calls the verb's ``main``.
@@ -58,13 +59,15 @@ def _is_external_shutdown(exc) -> bool:
 
 
 def build_parser(argv):
-    """The ``ros2`` parser for the command line ``argv``, with the requested verb loaded.
+    """
+    Build the ``ros2`` parser for the command line ``argv``, with the requested verb loaded.
 
     Returns
     -------
     tuple
         ``(parser, failures)`` where ``failures`` maps verb names that could not be
         imported to the exception.
+
     """
     points = load_entry_points(VERB_GROUP)
     requested = _requested_verb(argv)

@@ -1,4 +1,5 @@
-"""The CLI's own ROS node and ROS graph queries (as ros2cli's DirectNode, without a daemon).
+"""
+The CLI's own ROS node and ROS graph queries (as ros2cli's DirectNode, without a daemon).
 
 The node is hidden (``_ros2cli_<pid>``) so it does not show in ``ros2 node list``. Waiting
 for the graph is done by spinning the node (which processes discovery) until a condition
@@ -27,12 +28,14 @@ def add_spin_time_argument(parser, default=DEFAULT_SPIN_TIME) -> None:
 
 @contextlib.contextmanager
 def cli_node(node_name=None):
-    """An initialised rclpy context with one node; shut down on exit.
+    """
+    Provide an initialised rclpy context with one node; shut down on exit.
 
     Parameters
     ----------
     node_name : str, optional
         Default: the hidden ``_ros2cli_<pid>``.
+
     """
     import rclpy
     context = rclpy.context.Context()
@@ -66,7 +69,8 @@ def spin_for(node, seconds: float) -> None:
 
 
 def spin_until(node, condition, timeout=None, poll=0.05):
-    """Spin ``node`` until ``condition()`` returns a truthy value; return that value.
+    """
+    Spin ``node`` until ``condition()`` returns a truthy value; return that value.
 
     Returns None when ``timeout`` seconds pass first (``timeout=None`` waits until the
     context is shut down, e.g. by Ctrl-C).
@@ -90,7 +94,7 @@ def spin_until(node, condition, timeout=None, poll=0.05):
 
 
 def is_hidden_name(name: str) -> bool:
-    """True when a token of the name starts with ``_`` (ROS hidden topics and nodes)."""
+    """Return True when a token of the name starts with ``_`` (ROS hidden topics and nodes)."""
     return any(token.startswith(HIDDEN_NODE_PREFIX) for token in name.split('/') if token)
 
 
@@ -103,7 +107,7 @@ def resolve_topic_name(node, topic: str) -> str:
 
 
 def topic_types(node, topic: str) -> list:
-    """The types of ``topic`` in the graph now (empty when unknown)."""
+    """Return the types of ``topic`` in the graph now (empty when unknown)."""
     for name, types in node.get_topic_names_and_types():
         if name == topic:
             return list(types)
@@ -111,7 +115,8 @@ def topic_types(node, topic: str) -> list:
 
 
 def wait_for_topic_type(node, topic: str, timeout=None, warn=None):
-    """The type of ``topic`` once it appears in the graph, or None after ``timeout``.
+    """
+    Wait for the type of ``topic`` to appear in the graph; None after ``timeout``.
 
     ``warn(message)`` is called once if the topic is still not there after
     ``WARN_AFTER_S`` seconds (discovery takes a moment).
@@ -120,6 +125,7 @@ def wait_for_topic_type(node, topic: str, timeout=None, warn=None):
     ------
     ValueError
         The topic has more than one type.
+
     """
     first_wait = WARN_AFTER_S if timeout is None else min(WARN_AFTER_S, timeout)
     types = spin_until(node, lambda: topic_types(node, topic), timeout=first_wait)

@@ -1,4 +1,5 @@
-"""Message helpers (the parts of rosidl_runtime_py the CLI needs, which the wheels lack).
+"""
+Message helpers (the parts of rosidl_runtime_py the CLI needs, which the wheels lack).
 
 * :func:`get_message_class` - ``'std_msgs/msg/String'`` to the Python class;
 * :func:`message_to_ordereddict` / :func:`message_to_yaml` - what ``ros2 topic echo`` prints;
@@ -6,8 +7,8 @@
 """
 
 import array
-import importlib
 from collections import OrderedDict
+import importlib
 
 import yaml
 
@@ -22,12 +23,14 @@ class SetFieldError(Exception):
 
 
 def get_message_class(message_type: str):
-    """The message class of ``'pkg/msg/Name'`` (or ``'pkg/Name'``).
+    """
+    Return the message class of ``'pkg/msg/Name'`` (or ``'pkg/Name'``).
 
     Raises
     ------
     ValueError
         Malformed name, or no such package or message (the message says which).
+
     """
     parts = message_type.split('/') if isinstance(message_type, str) else []
     if len(parts) == 2:
@@ -90,7 +93,8 @@ def _convert_value(value, *, truncate_length=None, no_arr=False, no_str=False):
 
 
 def message_to_ordereddict(msg, *, truncate_length=None, no_arr=False, no_str=False):
-    """The message as an ordered dict of plain Python values (nested messages too).
+    """
+    Convert the message to an ordered dict of plain Python values (nested messages too).
 
     Strings, byte arrays and sequences longer than ``truncate_length`` are cut and end
     with ``'...'``, as in ``ros2 topic echo``.
@@ -114,7 +118,7 @@ _Dumper.add_representer(
 
 def message_to_yaml(msg, *, truncate_length=None, no_arr=False, no_str=False,
                     flow_style=False) -> str:
-    """The message as YAML, as ``ros2 topic echo`` prints it (``data: hello\\n``)."""
+    r"""Format the message as YAML, as ``ros2 topic echo`` prints it (``data: hello\n``)."""
     return yaml.dump(
         message_to_ordereddict(msg, truncate_length=truncate_length, no_arr=no_arr,
                                no_str=no_str),
@@ -198,13 +202,15 @@ def _field_value(current, slot_type, value, path: str):
 
 
 def set_message_fields(msg, values, *, _path: str = ''):
-    """Set the fields of ``msg`` from ``values`` (a dict, nested dicts for messages).
+    """
+    Set the fields of ``msg`` from ``values`` (a dict, nested dicts for messages).
 
     Raises
     ------
     SetFieldError
         Unknown field, or a value of the wrong type or out of range (the message names the
         field).
+
     """
     if not isinstance(values, dict):
         raise SetFieldError(_path or message_type_name(msg),
@@ -214,7 +220,7 @@ def set_message_fields(msg, values, *, _path: str = ''):
     for name, value in values.items():
         path = f'{_path}.{name}' if _path else str(name)
         if name not in slot_types:
-            raise SetFieldError(path, f"{message_type_name(msg)} has no such field (fields: "
+            raise SetFieldError(path, f'{message_type_name(msg)} has no such field (fields: '
                                 f"{', '.join(fields) if fields else 'none'})")
         new_value = _field_value(getattr(msg, name), slot_types[name], value, path)
         try:

@@ -1,25 +1,30 @@
 """The ``--qos-*`` options of ``ros2 topic`` (as ros2topic.api.add_qos_arguments)."""
 
+from rclpy.duration import Duration
 from rclpy.qos import QoSDurabilityPolicy
 from rclpy.qos import QoSHistoryPolicy
 from rclpy.qos import QoSLivelinessPolicy
 from rclpy.qos import QoSPresetProfiles
 from rclpy.qos import QoSProfile
 from rclpy.qos import QoSReliabilityPolicy
-from rclpy.duration import Duration
 
 
 def add_qos_arguments(parser, entity: str, default_profile: str) -> None:
-    """Add ``--qos-profile``, ``--qos-depth``, ``--qos-history``, ``--qos-reliability``,
-    ``--qos-durability``, ``--qos-liveliness`` and its lease duration to ``parser``.
+    """
+    Add the ``--qos-*`` options to ``parser``.
+
+    ``--qos-profile``, ``--qos-depth``, ``--qos-history``, ``--qos-reliability``,
+    ``--qos-durability``, ``--qos-liveliness`` and its lease duration.
 
     Parameters
     ----------
     parser : argparse.ArgumentParser
+        The parser to add the options to.
     entity : str
         ``'publish'`` or ``'subscribe'`` (for the help texts).
     default_profile : str
         Short key of the preset profile the options modify.
+
     """
     parser.add_argument(
         '--qos-profile', choices=QoSPresetProfiles.short_keys(), default=default_profile,
@@ -51,7 +56,7 @@ def add_qos_arguments(parser, entity: str, default_profile: str) -> None:
 
 
 def copy_profile(profile: QoSProfile) -> QoSProfile:
-    """A copy of ``profile`` (the presets are shared objects: never modify them)."""
+    """Return a copy of ``profile`` (the presets are shared objects: never modify them)."""
     return QoSProfile(
         history=profile.history, depth=profile.depth, reliability=profile.reliability,
         durability=profile.durability, lifespan=profile.lifespan, deadline=profile.deadline,
@@ -61,14 +66,14 @@ def copy_profile(profile: QoSProfile) -> QoSProfile:
 
 
 def qos_overrides_given(args) -> bool:
-    """True when any ``--qos-*`` option other than the profile was given."""
+    """Return True when any ``--qos-*`` option other than the profile was given."""
     return any(getattr(args, name, None) is not None for name in (
         'qos_depth', 'qos_history', 'qos_reliability', 'qos_durability', 'qos_liveliness',
         'qos_liveliness_lease_duration_seconds'))
 
 
 def qos_profile_from_args(args) -> QoSProfile:
-    """The profile ``--qos-profile`` names, with the other ``--qos-*`` options applied."""
+    """Return the profile ``--qos-profile`` names, with the other ``--qos-*`` options applied."""
     profile = copy_profile(QoSPresetProfiles.get_from_short_key(args.qos_profile))
     if args.qos_history is not None:
         profile.history = QoSHistoryPolicy.get_from_short_key(args.qos_history)

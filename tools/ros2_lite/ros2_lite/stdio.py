@@ -1,4 +1,5 @@
-"""Keep a verb's data on stdout and the middleware's diagnostics off it.
+"""
+Keep a verb's data on stdout and the middleware's diagnostics off it.
 
 Fast DDS writes its log lines (e.g. shared-memory port warnings) to the process's stdout with
 ANSI colours, which breaks ``ros2 topic echo ... | <YAML reader>``. :func:`data_stdout` keeps the

@@ -1,4 +1,5 @@
-"""A small event-driven launch system, compatible with ROS 2 launch for a subset.
+"""
+A small event-driven launch system, compatible with ROS 2 launch for a subset.
 
 Structure as in launch / launch_ros: entities (:mod:`.actions`, :mod:`.execute_process`,
 :mod:`.node`) with keyword-only, type-checked constructors; substitutions and conditions

@@ -1,4 +1,5 @@
-"""Entities of a launch description and the generic actions (arguments, groups, events).
+"""
+Entities of a launch description and the generic actions (arguments, groups, events).
 
 An entity is visited by the launch service: ``visit(context)`` returns the sub-entities to
 visit next (or None); an entity with on-going work (a process) returns an asyncio future
@@ -40,7 +41,7 @@ class LaunchDescriptionEntity:
         return None
 
     def get_asyncio_future(self):
-        """A future that is done when this entity's on-going work is finished, or None."""
+        """Return a future that is done when this entity's on-going work is finished, or None."""
         return None
 
     def get_sub_entities(self) -> list:
@@ -52,7 +53,8 @@ class LaunchDescriptionEntity:
 
 
 class LaunchDescription(LaunchDescriptionEntity):
-    """An ordered list of entities (what a launch file describes).
+    """
+    An ordered list of entities (what a launch file describes).
 
     Parameters
     ----------
@@ -60,6 +62,7 @@ class LaunchDescription(LaunchDescriptionEntity):
         The entities, visited in order.
     source_path : str, optional
         The launch file they come from (for messages).
+
     """
 
     def __init__(self, initial_entities: Optional[Sequence] = None, *, source_path=None):
@@ -83,7 +86,8 @@ class LaunchDescription(LaunchDescriptionEntity):
         return list(self.entities)
 
     def get_launch_arguments(self) -> List['DeclareLaunchArgument']:
-        """Every :class:`DeclareLaunchArgument` in it (nested groups too), in order.
+        """
+        Every :class:`DeclareLaunchArgument` in it (nested groups too), in order.
 
         Arguments under a condition have ``conditionally_included`` set.
         """
@@ -118,12 +122,13 @@ class Action(LaunchDescriptionEntity):
         return self.execute(context)
 
     def execute(self, context) -> Optional[list]:
-        """The action's work (its condition holds); return entities to visit next."""
+        """Do the action's work (its condition holds); return entities to visit next."""
         return None
 
 
 class DeclareLaunchArgument(Action):
-    """Declare a launch argument ``name:=value`` (``arg`` in YAML).
+    """
+    Declare a launch argument ``name:=value`` (``arg`` in YAML).
 
     When visited: a value given on the command line (already a launch configuration) is
     kept, else the default is used, else it is a :class:`LaunchArgumentError`. With
@@ -210,7 +215,8 @@ class PopLaunchConfigurations(Action):
 
 
 class GroupAction(Action):
-    """A list of actions under one condition (``group`` in YAML).
+    """
+    A list of actions under one condition (``group`` in YAML).
 
     With ``scoped`` (the default) the launch configurations set inside do not leak out;
     ``forwarding=False`` starts the scope from only ``launch_configurations``.
@@ -245,6 +251,7 @@ class GroupAction(Action):
 
 
 class _ClearLaunchConfigurations(Action):
+
     def execute(self, context):
         context.launch_configurations.clear()
 

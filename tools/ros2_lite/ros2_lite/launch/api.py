@@ -28,12 +28,14 @@ def check_launch_file_type(path: str) -> None:
 
 
 def get_share_file_path_from_package(*, package_name: str, file_name: str) -> str:
-    """Path of ``file_name`` anywhere under the package's share folder.
+    """
+    Path of ``file_name`` anywhere under the package's share folder.
 
     Raises
     ------
     LaunchFileError
         The package is unknown, the file is not there, or it is there more than once.
+
     """
     from ros2_lite.ament import get_package_share_directory
     from ros2_lite.ament import PackageNotFound
@@ -57,12 +59,14 @@ def get_share_file_path_from_package(*, package_name: str, file_name: str) -> st
 
 
 def parse_launch_arguments(launch_arguments) -> list:
-    """``['a:=1', 'b:=x']`` -> ``[('a', '1'), ('b', 'x')]`` (for duplicates the last wins).
+    """
+    ``['a:=1', 'b:=x']`` -> ``[('a', '1'), ('b', 'x')]`` (for duplicates the last wins).
 
     Raises
     ------
     LaunchArgumentError
         An item is not ``<name>:=<value>``.
+
     """
     parsed = {}
     for argument in launch_arguments:
@@ -75,7 +79,8 @@ def parse_launch_arguments(launch_arguments) -> list:
 
 
 def check_launch_arguments(launch_description: LaunchDescription, arguments) -> None:
-    """Refuse arguments the launch file does not declare, and missing required ones.
+    """
+    Refuse arguments the launch file does not declare, and missing required ones.
 
     Only arguments declared outside conditions can be known to be required before the
     launch runs; the others are checked when visited.
@@ -103,7 +108,7 @@ def check_launch_arguments(launch_description: LaunchDescription, arguments) -> 
 
 
 def format_arguments_of_launch_description(launch_description: LaunchDescription) -> str:
-    """The ``ros2 launch --show-args`` text."""
+    """Format the ``ros2 launch --show-args`` text."""
     lines = ["Arguments (pass arguments as '<name>:=<value>'):"]
     declared = launch_description.get_launch_arguments()
     for arg in declared:
@@ -121,7 +126,7 @@ def format_arguments_of_launch_description(launch_description: LaunchDescription
 
 
 def format_launch_description(launch_description: LaunchDescription) -> str:
-    """The ``ros2 launch --print`` text: the entities as an indented tree."""
+    """Format the ``ros2 launch --print`` text: the entities as an indented tree."""
     lines = []
 
     def walk(entity, depth):

@@ -10,7 +10,8 @@ FALSE_EXPRESSIONS = ('false', '0')
 
 
 def evaluate_condition_expression(context, expression) -> bool:
-    """Truth of a condition expression, as launch does it.
+    """
+    Truth of a condition expression, as launch does it.
 
     Parameters
     ----------
@@ -24,6 +25,7 @@ def evaluate_condition_expression(context, expression) -> bool:
     ------
     InvalidConditionExpression
         The performed text is anything else.
+
     """
     text = perform_substitutions(context, expression)
     if text.lower() in TRUE_EXPRESSIONS:
@@ -39,7 +41,7 @@ class Condition:
     """Base class: ``evaluate(context) -> bool``."""
 
     def evaluate(self, context) -> bool:
-        """True when the action it guards is to be executed."""
+        """Return True when the action it guards is to be executed."""
         raise NotImplementedError
 
 

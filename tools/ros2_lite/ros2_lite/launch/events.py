@@ -1,4 +1,5 @@
-"""Events of the launch core, and the event handlers that react to them.
+"""
+Events of the launch core, and the event handlers that react to them.
 
 Processes emit :class:`ProcessStarted`, :class:`ProcessStdout` / :class:`ProcessStderr` and
 :class:`ProcessExited`; a :class:`Shutdown` event makes every process shut down (SIGINT,
@@ -89,7 +90,8 @@ class ShutdownProcess(Event):
 
 
 class EventHandler:
-    """Reacts to the events ``matcher`` accepts by returning entities to visit.
+    """
+    Reacts to the events ``matcher`` accepts by returning entities to visit.
 
     Parameters
     ----------
@@ -101,6 +103,7 @@ class EventHandler:
         ``handler(event, context) -> entities or None``, called on each matching event.
     handle_once : bool
         Unregister after the first matching event.
+
     """
 
     def __init__(self, *, matcher: Callable, entities=None, handler: Callable = None,

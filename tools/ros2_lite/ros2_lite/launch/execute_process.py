@@ -1,4 +1,5 @@
-"""The ExecuteProcess action: run one child process and manage its life as launch does.
+"""
+The ExecuteProcess action: run one child process and manage its life as launch does.
 
 * The child runs in its own process group, stdin from /dev/null, stdout/stderr piped;
   its lines are shown as ``[name-N] line`` (``output``: ``screen`` shows both streams,
@@ -90,7 +91,8 @@ def _timeout_value(context, substitutions, name: str, label: str) -> tuple:
 
 
 class ExecuteProcess(Action):
-    """Run ``cmd`` as a child process (``executable`` in YAML).
+    """
+    Run ``cmd`` as a child process (``executable`` in YAML).
 
     Parameters
     ----------
@@ -113,6 +115,7 @@ class ExecuteProcess(Action):
         and ``sigkill_timeout``, else 5).
     condition : Condition, optional
         ``if``/``unless``.
+
     """
 
     def __init__(self, *, cmd: Sequence[SomeSubstitutions],
@@ -184,7 +187,7 @@ class ExecuteProcess(Action):
 
     # expansion ---------------------------------------------------------------------------
     def expand_cmd(self, context) -> list:
-        """The command line, substitutions performed."""
+        """Return the command line, substitutions performed."""
         return [perform_substitutions(context, arg) for arg in self.cmd]
 
     def default_label(self, cmd) -> str:
@@ -256,9 +259,9 @@ class ExecuteProcess(Action):
                     stderr=asyncio.subprocess.PIPE, env=env, cwd=cwd, **_OWN_PROCESS_GROUP,
                     preexec_fn=_die_with_parent if _PRCTL is not None else None)
             except OSError as exc:
-                self._log.error(self.process_name, f"failed to start process: {exc.strerror}: "
+                self._log.error(self.process_name, f'failed to start process: {exc.strerror}: '
                                 f"'{cmd[0]}'")
-                context.record_failure(f"process[{self.process_name}] failed to start")
+                context.record_failure(f'process[{self.process_name}] failed to start')
                 return
             self.pid = self._process.pid
             self._log.info(self.process_name, f'process started with pid [{self.pid}]')
@@ -369,7 +372,7 @@ class ExecuteProcess(Action):
         sig = signal.Signals(sig)
         if not self._running():
             self._log.debug(self.process_name, f"signal '{sig.name}' not sent to "
-                            f"process[{self.process_name}]: it is not running")
+                            f'process[{self.process_name}]: it is not running')
             return None
         self._log.info(self.process_name,
                        f"sending signal '{sig.name}' to process[{self.process_name}]")

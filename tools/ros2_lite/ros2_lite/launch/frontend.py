@@ -1,4 +1,5 @@
-"""The YAML launch front end (launch_yaml + launch_ros' ``node``), for the supported subset.
+"""
+The YAML launch front end (launch_yaml + launch_ros' ``node``), for the supported subset.
 
 A launch file is a YAML mapping with one key, ``launch``, holding a list of actions; each
 action is a one-key mapping ``{type: attributes}``::
@@ -207,7 +208,7 @@ class _SubstitutionParser:
     def _instantiate(self, name, args, source):
         if name == 'eval':
             raise LaunchFileError(
-                f"substitution {source!r}: $(eval ...) is not supported: this launch never "
+                f'substitution {source!r}: $(eval ...) is not supported: this launch never '
                 'evaluates Python expressions (use $(equals A B), $(not-equals A B) or a '
                 f'launch argument); supported substitutions: {SUPPORTED_SUBSTITUTIONS}')
         if name not in SUBSTITUTIONS:
@@ -223,12 +224,14 @@ class _SubstitutionParser:
 
 
 def parse_substitution(text: str, *, launch_file_path: str = None) -> list:
-    """The substitutions of ``text`` (``'a $(var b) c'`` -> [Text, LaunchConfiguration, Text]).
+    """
+    Parse the substitutions of ``text`` (``'a $(var b) c'`` -> [Text, LaunchConfiguration, Text]).
 
     Raises
     ------
     LaunchFileError
         Bad syntax, an unknown or refused substitution, a wrong number of arguments.
+
     """
     if not isinstance(text, str):
         raise TypeError(f'parse_substitution: expected a str, got {type(text).__name__}')
@@ -236,7 +239,8 @@ def parse_substitution(text: str, *, launch_file_path: str = None) -> list:
 
 
 def parse_command_line(text: str, *, launch_file_path: str = None) -> list:
-    """``text`` split into arguments (each a list of substitutions), as launch does.
+    """
+    ``text`` split into arguments (each a list of substitutions), as launch does.
 
     Literal text is split at whitespace (shell quoting rules); a substitution is glued to
     the text it touches: ``'$(dirname)/run.py --fast'`` is two arguments.
@@ -283,7 +287,8 @@ class Entity:
         self._read = set()
 
     def get_attr(self, name: str, *, data_type=str, optional: bool = False):
-        """Attribute ``name`` checked against ``data_type``.
+        """
+        Attribute ``name`` checked against ``data_type``.
 
         ``data_type`` is ``str``, ``bool`` (a str is accepted too), ``float`` (int or str
         accepted too), ``None`` (any scalar or list) or ``'entities'`` (a list of mappings,
@@ -323,7 +328,7 @@ class Entity:
 
     @property
     def children(self) -> List['Entity']:
-        """The sub-entities: the list itself, or the ``children`` attribute of a mapping."""
+        """Return the sub-entities: the list itself, or the ``children`` attribute of a mapping."""
         if isinstance(self.element, dict):
             if 'children' not in self.element:
                 raise LaunchFileError(f'`{self.type_name}` needs a `children` list of actions')
@@ -382,7 +387,7 @@ class Parser:
     def parse_action(self, entity: Entity):
         method = getattr(self, '_parse_' + entity.type_name.replace('-', '_'), None)
         if entity.type_name not in self.ACTIONS or method is None:
-            raise LaunchFileError(f"action `{entity.type_name}` is not supported by this launch; "
+            raise LaunchFileError(f'action `{entity.type_name}` is not supported by this launch; '
                                   f"supported actions: {', '.join(self.ACTIONS)}")
         if not isinstance(entity.element, (dict, list)):
             raise LaunchFileError(f'`{entity.type_name}` must be a mapping of attributes, got '
@@ -570,13 +575,15 @@ class Parser:
 
 
 def load_launch_file(path: str) -> LaunchDescription:
-    """The :class:`LaunchDescription` of the YAML launch file at ``path``.
+    """
+    Load the :class:`LaunchDescription` of the YAML launch file at ``path``.
 
     Raises
     ------
     LaunchFileError
         The file cannot be read, is not YAML, or does not follow the supported format;
         the message starts with the file's path.
+
     """
     try:
         with open(path, encoding='utf-8') as stream:

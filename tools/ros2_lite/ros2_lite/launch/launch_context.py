@@ -5,7 +5,8 @@ from typing import Dict
 
 
 class LaunchContext:
-    """Launch configurations (with scopes), environment, locals and the event queue.
+    """
+    Launch configurations (with scopes), environment, locals and the event queue.
 
     Parameters
     ----------
@@ -16,6 +17,7 @@ class LaunchContext:
     environment : dict, optional
         Environment of launched processes and of ``$(env ...)``; a copy of
         ``os.environ`` by default.
+
     """
 
     def __init__(self, *, argv=None, noninteractive: bool = True, environment=None):
@@ -37,7 +39,7 @@ class LaunchContext:
     # launch configurations -------------------------------------------------------------
     @property
     def launch_configurations(self) -> Dict[str, str]:
-        """The current launch configurations (``name -> value``, both str)."""
+        """Return the current launch configurations (``name -> value``, both str)."""
         return self._configurations
 
     def push_launch_configurations(self) -> None:
@@ -56,7 +58,7 @@ class LaunchContext:
         self._locals_stack[-1].update(values)
 
     def get_local(self, name, default=None):
-        """The innermost local ``name``, or ``default``."""
+        """Return the innermost local ``name``, or ``default``."""
         for frame in reversed(self._locals_stack):
             if name in frame:
                 return frame[name]
@@ -86,12 +88,12 @@ class LaunchContext:
 
     @property
     def asyncio_loop(self):
-        """The event loop of the running launch service (None when not running)."""
+        """Return the event loop of the running launch service (None when not running)."""
         return self._loop
 
     @property
     def is_shutdown(self) -> bool:
-        """True once the launch is shutting down (no new process is started)."""
+        """Return True once the launch is shutting down (no new process is started)."""
         return self._is_shutdown
 
     def record_failure(self, description: str) -> None:
@@ -100,7 +102,7 @@ class LaunchContext:
 
     @property
     def failures(self) -> list:
-        """The failures recorded so far."""
+        """Return the failures recorded so far."""
         return list(self._failures)
 
     def next_process_number(self) -> int:

@@ -1,4 +1,5 @@
-"""The launch service: visits launch descriptions and runs the event loop until all is done.
+"""
+The launch service: visits launch descriptions and runs the event loop until all is done.
 
 ``LaunchService(launch_arguments=[('name', 'value')]).include_launch_description(ld)``
 then ``run()`` returns the exit code:
@@ -33,7 +34,8 @@ EXIT_USAGE = 2
 
 
 class LaunchService:
-    """Runs launch descriptions.
+    """
+    Runs launch descriptions.
 
     Parameters
     ----------
@@ -48,6 +50,7 @@ class LaunchService:
     log : LaunchLog, optional
         Where messages and output go; default a new log folder (see
         :mod:`ros2_lite.launch.logging`) and stdout.
+
     """
 
     def __init__(self, *, launch_arguments=(), argv=None, noninteractive: bool = True,
@@ -134,7 +137,7 @@ class LaunchService:
         return EXIT_OK
 
     def shutdown(self) -> None:
-        """Ask a running service to shut down (callable from any thread, or a handler)."""
+        """Ask a running service to shut down; callable from any thread, or a handler."""
         loop = self._loop
         if loop is not None and not loop.is_closed():
             loop.call_soon_threadsafe(self._shutdown, 'LaunchService.shutdown() called')

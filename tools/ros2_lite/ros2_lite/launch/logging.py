@@ -1,4 +1,6 @@
-"""Launch's output: ``[LEVEL] [name]: message`` lines on screen, and a ``launch.log`` file.
+# noqa: A005 - the module mirrors ROS 2 launch's ``launch.logging`` (a public name)
+"""
+Launch's output: ``[LEVEL] [name]: message`` lines on screen, and a ``launch.log`` file.
 
 Process output lines are ``[name-N] line`` on screen. The log folder is, like launch's,
 ``$ROS_LOG_DIR`` or ``$ROS_HOME/log`` or ``~/.ros/log``, then
@@ -15,7 +17,7 @@ LEVELS = ('DEBUG', 'INFO', 'WARNING', 'ERROR')
 
 
 def default_log_base_dir(environment=None) -> str:
-    """The folder launch writes its log folders into."""
+    """Return the folder launch writes its log folders into."""
     env = os.environ if environment is None else environment
     if env.get('ROS_LOG_DIR'):
         return os.path.expanduser(env['ROS_LOG_DIR'])
@@ -24,7 +26,8 @@ def default_log_base_dir(environment=None) -> str:
 
 
 class LaunchLog:
-    """Writes launch messages and process output to the screen and to ``launch.log``.
+    """
+    Writes launch messages and process output to the screen and to ``launch.log``.
 
     Parameters
     ----------
@@ -34,6 +37,7 @@ class LaunchLog:
         Folder of this launch's ``launch.log``; None writes no file.
     debug : bool
         Also show DEBUG messages on screen.
+
     """
 
     def __init__(self, *, screen=None, log_dir=None, debug: bool = False):
@@ -52,7 +56,7 @@ class LaunchLog:
 
     @classmethod
     def for_new_launch(cls, *, screen=None, debug=False, environment=None):
-        """A log in a new ``<date-time>-<host>-<pid>`` folder of the default log folder."""
+        """Open a log in a new ``<date-time>-<host>-<pid>`` folder of the default log folder."""
         stamp = datetime.datetime.now().strftime('%Y-%m-%d-%H-%M-%S-%f')
         name = f'{stamp}-{socket.gethostname()}-{os.getpid()}'
         return cls(screen=screen, log_dir=os.path.join(default_log_base_dir(environment), name),
@@ -100,7 +104,7 @@ class LaunchLog:
             self._write_screen(text)
 
     def announce(self) -> None:
-        """The first messages of a launch (where the log is, the verbosity)."""
+        """Log the first messages of a launch (where the log is, the verbosity)."""
         if self.log_dir is not None:
             self.info('launch', f'All log files can be found below {self.log_dir}')
         elif self._file_error is not None:

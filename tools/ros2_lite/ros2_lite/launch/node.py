@@ -1,4 +1,5 @@
-"""The Node action (launch_ros' ``Node``): an ExecuteProcess with ROS arguments.
+"""
+The Node action (launch_ros' ``Node``): an ExecuteProcess with ROS arguments.
 
 The command line is the one launch_ros builds::
 
@@ -39,7 +40,7 @@ _SCALARS = (bool, int, float, str)
 
 
 def _is_text(value) -> bool:
-    """A str, a Substitution or a flat list of Substitutions (text to perform)."""
+    """Return True for a str, a Substitution or a flat list of Substitutions (text to perform)."""
     return (isinstance(value, (str, Substitution))
             or (isinstance(value, (list, tuple)) and len(value) > 0
                 and all(isinstance(v, Substitution) for v in value)))
@@ -108,7 +109,8 @@ def _uniform_list(values, name):
 
 
 class ParameterValue:
-    """A parameter value to be evaluated in the launch context.
+    """
+    A parameter value to be evaluated in the launch context.
 
     Parameters
     ----------
@@ -118,11 +120,12 @@ class ParameterValue:
         ``value_type``). A list of items (scalars or texts) becomes a uniform array.
     value_type : str, optional
         One of ``str int float bool list[str] list[int] list[float] list[bool]``.
+
     """
 
     def __init__(self, value, *, value_type: Optional[str] = None) -> None:
         if value_type is not None and value_type not in VALUE_TYPES:
-            raise ValueError(f"ParameterValue: value_type {value_type!r} is not one of "
+            raise ValueError(f'ParameterValue: value_type {value_type!r} is not one of '
                              f"{', '.join(VALUE_TYPES)}")
         if _is_text(value):
             self._kind = 'text'
@@ -147,7 +150,7 @@ class ParameterValue:
         self.value_type = value_type
 
     def evaluate(self, context, name: str = '?'):
-        """The typed value (bool, int, float, str or a uniform list)."""
+        """Return the typed value (bool, int, float, str or a uniform list)."""
         if self._kind == 'scalar':
             value = self._value
         elif self._kind == 'text':
@@ -191,7 +194,8 @@ def _flatten(parameters: dict, prefix=None):
 
 
 class Node(ExecuteProcess):
-    """Run a ROS node of a package (``node`` in YAML).
+    """
+    Run a ROS node of a package (``node`` in YAML).
 
     Parameters
     ----------
@@ -214,6 +218,7 @@ class Node(ExecuteProcess):
         Extra ROS arguments (after ``--ros-args``) and plain arguments.
     **kwargs
         ExecuteProcess options (output, on_exit, cwd, env, condition, timeouts ...).
+
     """
 
     def __init__(self, *, executable: SomeSubstitutions,
@@ -239,7 +244,7 @@ class Node(ExecuteProcess):
         for rule in remappings or []:
             ensure_type(rule, (list, tuple), 'remappings item', 'Node')
             if len(rule) != 2:
-                raise TypeError(f"Node: remapping {rule!r} must be a (from, to) pair")
+                raise TypeError(f'Node: remapping {rule!r} must be a (from, to) pair')
             self.remappings.append((normalize_to_list_of_substitutions(rule[0]),
                                     normalize_to_list_of_substitutions(rule[1])))
         self.ros_arguments = [normalize_to_list_of_substitutions(a) for a in ros_arguments or []]

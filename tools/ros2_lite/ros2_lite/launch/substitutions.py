@@ -1,4 +1,5 @@
-"""Substitutions: pieces of text resolved against a :class:`LaunchContext` when actions run.
+"""
+Substitutions: pieces of text resolved against a :class:`LaunchContext` when actions run.
 
 The YAML front end maps ``$(var ...)``, ``$(env ...)``, ``$(optenv ...)``,
 ``$(find-pkg-share ...)``, ``$(equals ...)``, ``$(not-equals ...)``, ``$(dirname)`` and
@@ -21,7 +22,7 @@ class Substitution:
         raise NotImplementedError
 
     def describe(self) -> str:
-        """A human-readable description (used by ``ros2 launch --show-args``)."""
+        """Return a human-readable description (used by ``ros2 launch --show-args``)."""
         return type(self).__name__
 
     def __repr__(self):
@@ -47,12 +48,14 @@ class TextSubstitution(Substitution):
 
 
 def normalize_to_list_of_substitutions(value: SomeSubstitutions) -> List[Substitution]:
-    """``value`` (a str, a Substitution or a sequence of both) as a list of Substitutions.
+    """
+    ``value`` (a str, a Substitution or a sequence of both) as a list of Substitutions.
 
     Raises
     ------
     TypeError
         ``value`` holds something else.
+
     """
     if isinstance(value, str):
         return [TextSubstitution(text=value)]
@@ -104,7 +107,8 @@ class LaunchConfiguration(Substitution):
 
 
 class EnvironmentVariable(Substitution):
-    """An environment variable (``$(env NAME [DEFAULT])``; ``$(optenv ...)`` defaults to '').
+    """
+    An environment variable (``$(env NAME [DEFAULT])``; ``$(optenv ...)`` defaults to '').
 
     Without a default, an unset variable is a :class:`SubstitutionFailure`.
     """
@@ -161,7 +165,7 @@ def _is_float_text(text: str) -> bool:
 
 
 def texts_equal(left: str, right: str) -> bool:
-    """launch's equality of two texts: as booleans, else as numbers, else as strings."""
+    """Compare two texts as launch does: as booleans, else as numbers, else as strings."""
     if _is_bool_text(left) and _is_bool_text(right):
         return (left.lower() in ('true', '1')) == (right.lower() in ('true', '1'))
     if _is_float_text(left) and _is_float_text(right):
@@ -197,7 +201,8 @@ class NotEqualsSubstitution(EqualsSubstitution):
 
 
 class ThisLaunchFile(Substitution):
-    """Path of the launch file being read (``$(filename)``).
+    """
+    Path of the launch file being read (``$(filename)``).
 
     The YAML front end gives the path when it parses the file; otherwise the path is the
     ``current_launch_file_path`` local of the context.

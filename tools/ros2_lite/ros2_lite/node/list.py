@@ -13,7 +13,7 @@ def full_node_name(name: str, namespace: str) -> str:
 
 
 def format_node_list(names_and_namespaces, *, include_hidden=False, count=False) -> list:
-    """The lines ``ros2 node list`` prints for ``[(name, namespace)]`` (sorted)."""
+    """Format the lines ``ros2 node list`` prints for ``[(name, namespace)]`` (sorted)."""
     names = sorted(full_node_name(name, namespace) for name, namespace in names_and_namespaces
                    if include_hidden or not is_hidden_name(name))
     return [str(len(names))] if count else names

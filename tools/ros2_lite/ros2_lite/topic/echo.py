@@ -1,4 +1,5 @@
-"""``ros2 topic echo TOPIC [TYPE] [--once] [--timeout S] [--field a.b] [--qos-* ...]``.
+"""
+``ros2 topic echo TOPIC [TYPE] [--once] [--timeout S] [--field a.b] [--qos-* ...]``.
 
 Prints each message as YAML followed by ``---`` (as ros2 topic echo). Without TYPE the type
 is taken from the graph, waiting for the topic to appear. Without ``--qos-*`` options the
@@ -7,13 +8,13 @@ subscription adapts to the publishers (reliable / transient local when all of th
 
 import sys
 
-from ros2_lite.stdio import data_stdout
 from ros2_lite.graph import cli_node
 from ros2_lite.graph import resolve_topic_name
 from ros2_lite.graph import spin_until
 from ros2_lite.graph import wait_for_topic_type
 from ros2_lite.msg_utils import get_message_class
 from ros2_lite.msg_utils import message_to_yaml
+from ros2_lite.stdio import data_stdout
 from ros2_lite.verb import RuntimeFailure
 from ros2_lite.verb import UsageError
 from ros2_lite.verb import VerbExtension
@@ -73,7 +74,7 @@ def parse_field(field: str, message_class) -> list:
 
 
 def choose_qos(node, topic, args):
-    """The subscription profile: the options if given, else adapted to the publishers."""
+    """Choose the subscription profile: the options if given, else adapted to the publishers."""
     from rclpy.qos import QoSDurabilityPolicy
     from rclpy.qos import QoSPresetProfiles
     from rclpy.qos import QoSReliabilityPolicy

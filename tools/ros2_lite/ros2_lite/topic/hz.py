@@ -1,4 +1,5 @@
-"""``ros2 topic hz TOPIC [--window N] [--wall-time]``: the rate of a topic, every second.
+"""
+``ros2 topic hz TOPIC [--window N] [--wall-time]``: the rate of a topic, every second.
 
 Prints ``average rate: R`` then ``min/max/std dev/window`` lines like ros2 topic hz, with
 the statistics of the intervals between the last N messages (wall clock). Ctrl-C ends it
@@ -24,12 +25,14 @@ DEFAULT_WINDOW_SIZE = 10000
 
 
 class RateStatistics:
-    """Intervals between message arrivals, as ros2topic's ROSTopicHz keeps them.
+    """
+    Intervals between message arrivals, as ros2topic's ROSTopicHz keeps them.
 
     Parameters
     ----------
     window_size : int
         Number of intervals kept (0 keeps them all).
+
     """
 
     def __init__(self, window_size: int = DEFAULT_WINDOW_SIZE):
@@ -59,7 +62,7 @@ class RateStatistics:
         return (rate, min(self._intervals) * 1e-9, max(self._intervals) * 1e-9, std * 1e-9, n)
 
     def report(self):
-        """The text to print now (at most once per second of message time), or None."""
+        """Return the text to print now (at most once per second of message time), or None."""
         if not self._intervals:
             return None
         if self._last_printed_ns is None:
@@ -72,7 +75,7 @@ class RateStatistics:
 
 
 def format_rate(rate, min_delta, max_delta, std_dev, window) -> str:
-    """The two lines ros2 topic hz prints."""
+    """Format the two lines ros2 topic hz prints."""
     return (f'average rate: {rate:.3f}\n\tmin: {min_delta:.3f}s max: {max_delta:.3f}s '
             f'std dev: {std_dev:.5f}s window: {window}')
 

@@ -9,7 +9,7 @@ from ros2_lite.verb import VerbExtension
 
 def format_topic_list(names_and_types, *, show_types=False, count=False,
                       include_hidden=False) -> list:
-    """The lines ``ros2 topic list`` prints for ``[(name, [types])]`` (sorted by name)."""
+    """Format the lines ``ros2 topic list`` prints for ``[(name, [types])]`` (sorted by name)."""
     rows = sorted((name, list(types)) for name, types in names_and_types
                   if include_hidden or not is_hidden_name(name))
     if count:

@@ -1,4 +1,5 @@
-"""``ros2 topic pub [--once | -t N] [-r RATE] [-w N] [--qos-* ...] TOPIC TYPE [VALUES]``.
+"""
+``ros2 topic pub [--once | -t N] [-r RATE] [-w N] [--qos-* ...] TOPIC TYPE [VALUES]``.
 
 VALUES is YAML (``"{data: fast}"``), loaded with ``yaml.safe_load`` into the message. With
 ``--once`` / ``--times`` the publisher first waits for a matching subscription (``-w``,
@@ -27,7 +28,7 @@ DEFAULT_MAX_WAIT_S = 5.0
 
 
 def build_message(message_type: str, values: str):
-    """The message of ``message_type`` filled from the YAML text ``values``."""
+    """Build the message of ``message_type`` filled from the YAML text ``values``."""
     try:
         message_class = get_message_class(message_type)
     except ValueError as exc:
@@ -36,7 +37,7 @@ def build_message(message_type: str, values: str):
         fields = yaml.safe_load(values)
     except yaml.YAMLError as exc:
         problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
-        raise UsageError(f"the values {values!r} are not valid YAML: {problem}") from None
+        raise UsageError(f'the values {values!r} are not valid YAML: {problem}') from None
     if fields is None:
         fields = {}
     if not isinstance(fields, dict):

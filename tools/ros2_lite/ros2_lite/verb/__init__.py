@@ -1,4 +1,5 @@
-"""Verb extensions of the ``ros2`` command: one module per verb, registered as entry points.
+"""
+Verb extensions of the ``ros2`` command: one module per verb, registered as entry points.
 
 Each verb is a subclass of :class:`VerbExtension` listed in the ``ros2_lite.verb`` entry-point
 group (see ``pyproject.toml``), in the spirit of ros2cli's ``VerbExtension``. A verb made of
@@ -11,7 +12,8 @@ from importlib import metadata
 
 
 class VerbExtension:
-    """One verb of the ``ros2`` command (``run``, ``launch``, ``topic`` ...).
+    """
+    One verb of the ``ros2`` command (``run``, ``launch``, ``topic`` ...).
 
     Subclasses set :attr:`description`, add their arguments in :meth:`add_arguments` and
     do their work in :meth:`main`, which returns the process exit code (0 success,
@@ -37,7 +39,8 @@ class RuntimeFailure(Exception):
 
 
 def load_entry_points(group: str) -> dict:
-    """Entry points of ``group`` by name (not loaded), sorted by name.
+    """
+    Entry points of ``group`` by name (not loaded), sorted by name.
 
     Parameters
     ----------
@@ -48,6 +51,7 @@ def load_entry_points(group: str) -> dict:
     -------
     dict
         ``{name: importlib.metadata.EntryPoint}``.
+
     """
     points = {ep.name: ep for ep in metadata.entry_points(group=group)}
     return dict(sorted(points.items()))
@@ -60,7 +64,8 @@ def verb_description(verb_class) -> str:
 
 
 class VerbGroup(VerbExtension):
-    """A verb whose work is done by sub-verbs (``ros2 topic <sub-verb>``).
+    """
+    A verb whose work is done by sub-verbs (``ros2 topic <sub-verb>``).
 
     Subclasses set :attr:`subverb_group`, the entry-point group listing the sub-verb
     classes. A sub-verb that fails to import is listed as unavailable (using it is a
@@ -98,6 +103,7 @@ class VerbGroup(VerbExtension):
 
 
 class _Unavailable(VerbExtension):
+
     def __init__(self, name, exc):
         self._name = name
         self._exc = exc

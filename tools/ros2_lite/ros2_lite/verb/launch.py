@@ -1,4 +1,5 @@
-"""``ros2 launch [-d] [-p | -s] [-a] [-n] PACKAGE FILE [name:=value ...]`` (or a path).
+"""
+``ros2 launch [-d] [-p | -s] [-a] [-n] PACKAGE FILE [name:=value ...]`` (or a path).
 
 Runs a YAML launch file (see :mod:`ros2_lite.launch.frontend` for the supported subset),
 found by name anywhere under ``share/PACKAGE`` (as ros2launch does) or given as a path.

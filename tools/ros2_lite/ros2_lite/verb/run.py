@@ -1,4 +1,5 @@
-"""``ros2 run [--prefix PREFIX] PACKAGE EXECUTABLE [argv ...]``: run a package's executable.
+"""
+``ros2 run [--prefix PREFIX] PACKAGE EXECUTABLE [argv ...]``: run a package's executable.
 
 The executable is ``<prefix>/lib/<PACKAGE>/<EXECUTABLE>`` of the package's ament prefix.
 All arguments after it (including ``--ros-args ...``) are passed through unchanged. The
@@ -42,7 +43,7 @@ class RunVerb(VerbExtension):
     def add_arguments(self, parser, cli_name):
         parser.add_argument(
             '--prefix', metavar='PREFIX',
-            help="Prefix command, which should go before the executable "
+            help='Prefix command, which should go before the executable '
                  "(e.g. --prefix 'gdb -ex run --args')")
         parser.add_argument('package_name', help='Name of the ROS package')
         parser.add_argument('executable_name', help='Name of the executable')
