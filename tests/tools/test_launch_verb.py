@@ -70,7 +70,7 @@ def test_on_exit_shutdown_ends_the_launch(ros2, ros_domain_id, log_dir, tmp_path
     assert "sending signal 'SIGINT' to process[a-1]" in out
     assert '[a-1] got sigint' in out and '[INFO] [a-1]: process has finished cleanly' in out
     if code:
-        assert f'[ERROR] [quitter-2]: process has died [pid' in out
+        assert '[ERROR] [quitter-2]: process has died [pid' in out
         assert f'exit code {code},' in out
     assert 'Traceback' not in out
 
