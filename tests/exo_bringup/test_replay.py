@@ -362,8 +362,13 @@ def test_silent_controller_times_out_naming_the_joints(experiment_bag, ros_domai
     code = _finish(proc)
     assert code == 1, proc.output
     line = _verdict(proc)
-    assert re.match(r'replay: error: no effort command for step \d+ \(t = [0-9.]+ s\) from '
-                    + ', '.join(ACTUATED_JOINTS) + r' within 2 s$', line), line
+    match = re.match(r'replay: error: no effort command for step \d+ \(t = [0-9.]+ s\) from '
+                     r'(.+) within 2 s$', line)
+    assert match, line
+    # the SIGSTOP can fall between two joints' answers of a step: the joints still owing the
+    # step are named, in canonical order
+    named = match.group(1).split(', ')
+    assert named and named == [j for j in ACTUATED_JOINTS if j in named], line
 
 
 @pytest.mark.integration
