@@ -58,8 +58,7 @@ def main(argv=None) -> int:
     p.add_argument('--json', default=None)
     p.add_argument('--markdown', default=None)
     ns = p.parse_args(argv)
-    from exo_description.scenario import (ScenarioError, load_scenario, table3_gains_path,
-                                          tuned_gains_path)
+    from exo_description.scenario import load_scenario, table3_gains_path, tuned_gains_path
     rows = []
     for scenario in ns.scenarios.split(','):
         load_scenario(scenario)
