@@ -13,9 +13,10 @@
 #     torque that grows with input speed, plus bearing and seal drag), lumped as a viscous
 #     term referred to the output.
 #   joint     b (N m s/rad)  motor side b/N^2   loss at the fast gait's peak speed   top speed at the limit, unloaded
+#   (peak reference speeds of gait_rehab.yaml: hip F/E 1.4 / 2.5, knee 2.0 / 3.6, ankle 1.0 / 1.8 rad/s slow / fast)
 #   hip (x3)  20             2.0e-3             20 x 2.5 rad/s = 50 N m              120 / 20 = 6 rad/s
-#   knee      8              8.0e-4             8 x 3.3 rad/s = 26 N m               120 / 8 = 15 rad/s
-#   ankle     1.5            2.3e-4             1.5 x 2.2 rad/s = 3.3 N m            80 / 1.5 = 53 rad/s
+#   knee      8              8.0e-4             8 x 3.6 rad/s = 29 N m               120 / 8 = 15 rad/s
+#   ankle     1.5            2.3e-4             1.5 x 1.8 rad/s = 2.7 N m            80 / 1.5 = 53 rad/s
 #   The hip drives (a larger gearbox size: they carry the whole leg) share one value; the
 #   knee and ankle drives are smaller. These are at the upper end of harmonic-drive losses
 #   (a 20 % loss of a 120 N m drive at 1.2 rad/s), on purpose: the paper's first-order laws
@@ -23,7 +24,8 @@
 #   (PAPER_NOTES section 5), so b sets how much proportional gain they can use:
 #   Kp < 2.5 (hip A/A, J ~ 8.1), 6.1 (hip E/I, J ~ 3.3), 3.6 (hip F/E, J ~ 5.5),
 #   6.7 (knee, J ~ 1.2), 24 (ankle, J ~ 0.063 kg m^2). With Table 3's Kp the MFC is unstable
-#   on this plant; the tuned gains (exo_control/config/tuned/rehab/) respect the bound.
+#   on this plant; the tuned gains (exo_control/config/tuned/rehab/) sit near the bound (mfc:
+#   hip F/E Kp 6.0 against 3.6 at the worst-case J; J along the gait is smaller).
 #   Found with the in-process experiment: hip F/E b = 20 leaves the drive 6 rad/s of top speed
 #   against the 2.5 rad/s the fast gait needs, where actuators.yaml's b = 120 left 1 rad/s.
 drives:
