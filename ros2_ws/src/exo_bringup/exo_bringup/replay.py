@@ -63,6 +63,7 @@ import threading
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from exo_description.model import ACTUATED_JOINTS
+from exo_graph.contract import STEP_NS
 
 PROG = 'replay'
 #: Reference chunks are published this far ahead of the replayed stamp (the gait node's
@@ -410,7 +411,7 @@ def _reference_rows(path, joints, stamps, cmd_order, ctrl_rows, *, required: boo
 
 
 def _uniform_step(path: str, stamps: List[int]) -> int:
-    step = stamps[1] - stamps[0] if len(stamps) > 1 else 1_000_000
+    step = stamps[1] - stamps[0] if len(stamps) > 1 else STEP_NS
     for i in range(1, len(stamps)):
         if stamps[i] - stamps[i - 1] != step:
             raise ReplayError(f'{path}: /joint_states stamps are not evenly spaced (at t = '

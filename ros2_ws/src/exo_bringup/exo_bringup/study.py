@@ -76,6 +76,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 from exo_bringup.main_job import (launch_command, recorded_topics, RECORDER_NODE, run_graph,
                                   switch_time_from_log)
+from exo_graph.contract import JOINT_STATES_TOPIC
 
 __all__ = ['StudyError', 'RunSpec', 'plan_runs', 'robustness_group', 'assign_domains',
            'default_domain_base', 'parse_controllers', 'parse_scenarios', 'parse_gain_sets',
@@ -810,7 +811,7 @@ def bag_gaps(bag: Path, steps: int) -> List[str]:
               for t in info.get('topics_with_message_count', [])}
     per_step = [t for t in recorded_topics() if t.endswith(('controller_state',
                                                             'effort_command'))]
-    return [f'{t} ({counts.get(t, 0)})' for t in ['/joint_states'] + per_step
+    return [f'{t} ({counts.get(t, 0)})' for t in [JOINT_STATES_TOPIC] + per_step
             if counts.get(t, 0) < steps]
 
 

@@ -219,13 +219,15 @@ class _BagEmitter:
         self._msgs = types.SimpleNamespace(
             clock_msg=clock_msg, joint_state_msg=joint_state_msg,
             effort_command_msg=effort_command_msg, controller_state_msg=controller_state_msg)
+        self._clock_topic = contract.CLOCK_TOPIC
+        self._states_topic = contract.JOINT_STATES_TOPIC
         self._commands = [contract.effort_command_topic(j) for j in ACTUATED_JOINTS]
         self._states = [contract.controller_state_topic(j) for j in ACTUATED_JOINTS]
 
     def step(self, stamp, state, joints, recs):
         w, m = self.writer, self._msgs
-        w.write_message('/clock', m.clock_msg(stamp), stamp, stamp)
-        w.write_message('/joint_states',
+        w.write_message(self._clock_topic, m.clock_msg(stamp), stamp, stamp)
+        w.write_message(self._states_topic,
                         m.joint_state_msg(stamp, ALL_JOINTS, state.q, state.qdot, state.effort),
                         stamp, stamp)
         for joint, cmd_topic, st_topic, rec in zip(joints, self._commands, self._states, recs):

@@ -12,6 +12,7 @@ from builtin_interfaces.msg import Duration
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from exo_gait.chunks import Chunk
+from exo_graph.contract import STEP_NS
 from exo_graph.stamps import stamp_ns_of, time_msg
 
 
@@ -46,7 +47,7 @@ def msg_to_chunk(msg: JointTrajectory) -> Chunk:
                for pt in points]
     if offsets[0] != 0:
         raise ValueError('reference chunk: first point must have time_from_start 0')
-    step = offsets[1] - offsets[0] if len(offsets) > 1 else 1_000_000
+    step = offsets[1] - offsets[0] if len(offsets) > 1 else STEP_NS
     if any(off != i * step for i, off in enumerate(offsets)):
         raise ValueError('reference chunk: points are not evenly spaced')
     return Chunk(stamp_ns_of(msg.header.stamp), step, tuple(msg.joint_names),
