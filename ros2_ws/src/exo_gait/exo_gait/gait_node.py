@@ -27,14 +27,13 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from exo_description.model import ACTUATED_JOINTS
-from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_gait.chunks import chunk_from_reference
 from exo_gait.gait import BaseGait, GaitReference, load_gait_config, ModeSwitch
 from exo_gait.messages import chunk_to_msg
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph.contract import STEP_NS
-from exo_graph.runtime import ProcessExit, run_nodes, sim_time_overrides
+from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes, sim_time_overrides
 from exo_graph.stamps import stamp_ns_of
 
 
@@ -50,12 +49,7 @@ class GaitNode(Node):
         self.declare_parameter('lookahead_chunks', 3, d(
             description='chunks published ahead of sim time (look-ahead = chunk_steps * '
                         'lookahead_chunks steps; must stay below 100 ms)'))
-        self.declare_parameter('scenario', DEFAULT_SCENARIO, d(
-            description='scenario (rehab | paper): the gait, unless gait_file is set'))
-        try:
-            self.scenario = load_scenario(self.get_parameter('scenario').value)
-        except ValueError as exc:
-            raise ValueError(f'parameter scenario: {exc}') from None
+        self.scenario = declare_scenario(self, 'the gait, unless gait_file is set')
         self.declare_parameter('gait_file', '', d(
             description="gait YAML (default: the scenario's)"))
         self.declare_parameter('blend', '', d(description='transient blend: printed|smooth'))

@@ -33,6 +33,39 @@ def make_executor(context=None):
     return SingleThreadedExecutor(context=context)
 
 
+def declare_scenario(node, what: str):
+    """
+    Declare a node's ``scenario`` parameter and load the scenario it names.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node (its parameter ``scenario``, default ``rehab``).
+    what : str
+        What the node takes from the scenario (the parameter's description).
+
+    Returns
+    -------
+    exo_description.scenario.Scenario
+        The loaded scenario.
+
+    Raises
+    ------
+    ValueError
+        For an unknown scenario or a bad scenario file, naming the parameter (one line).
+
+    """
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
+    node.declare_parameter('scenario', DEFAULT_SCENARIO, ParameterDescriptor(
+        description=f'scenario (rehab | paper): {what}'))
+    try:
+        return load_scenario(node.get_parameter('scenario').value)
+    except ValueError as exc:
+        raise ValueError(f'parameter scenario: {exc}') from None
+
+
 def _ros_args(argv: Sequence[str]) -> List[List[str]]:
     """Return the ``--ros-args ... [--]`` sections of ``argv``."""
     sections, current = [], None

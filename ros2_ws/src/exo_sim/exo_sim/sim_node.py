@@ -53,12 +53,11 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
-from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_gait.messages import msg_to_chunk
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph.contract import STEP_NS
-from exo_graph.runtime import ProcessExit, run_nodes
+from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes
 from exo_graph.stamps import stamp_ns_of
 from exo_sim.messages import clock_msg, joint_state_msg, time_msg
 from exo_sim.noise import MeasurementNoise
@@ -112,12 +111,7 @@ class SimNode(Node):
                              f'known: {", ".join(ACTUATED_JOINTS)}')
         self.body_mass = _float_param(self, 'body_mass', 75.0, "wearer's mass, kg")
         self.body_height = _float_param(self, 'body_height', 1.75, "wearer's height, m")
-        self.declare_parameter('scenario', DEFAULT_SCENARIO, d(
-            description='scenario (rehab | paper): the drives, unless actuator_config is set'))
-        try:
-            self.scenario = load_scenario(self.get_parameter('scenario').value)
-        except ValueError as exc:
-            raise ValueError(f'parameter scenario: {exc}') from None
+        self.scenario = declare_scenario(self, 'the drives, unless actuator_config is set')
         self.declare_parameter('actuator_config', '', d(
             description="actuator/plant YAML (default: the scenario's)"))
         self.actuator_config = (self.get_parameter('actuator_config').value
