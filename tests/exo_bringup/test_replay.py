@@ -347,9 +347,19 @@ def _child_pids(pid):
         return [int(p) for p in stream.read().split()]
 
 
+@pytest.fixture(scope='module')
+def long_experiment_bag(tmp_path_factory):
+    """A 6 s experiment bag (mfc): a replay of it outlasts the test's SIGSTOP on a fast machine
+    (the 1 s bag replayed to its end before the stop landed in a fresh-clone run)."""
+    out = tmp_path_factory.mktemp('long')
+    assert experiment.main(['--controller', 'mfc', '--duration', '6.0', '--no-switch',
+                            '--out', str(out), '--quiet']) == 0
+    return out / 'run.mcap'
+
+
 @pytest.mark.integration
-def test_silent_controller_times_out_naming_the_joints(experiment_bag, ros_domain_id):
-    proc = _replay(experiment_bag, '--timeout', '2')
+def test_silent_controller_times_out_naming_the_joints(long_experiment_bag, ros_domain_id):
+    proc = _replay(long_experiment_bag, '--timeout', '2')
     stopped = None
     try:
         proc.wait_for_line(r'controllers discovered: replay starts', DEADLINE)
@@ -358,7 +368,10 @@ def test_silent_controller_times_out_naming_the_joints(experiment_bag, ros_domai
         proc.wait_for_line(r'replay: error: no effort command for step \d+', DEADLINE)
     finally:
         if stopped is not None:  # lets it take the SIGINT of the replay's stop
-            os.kill(stopped, signal.SIGCONT)
+            try:
+                os.kill(stopped, signal.SIGCONT)
+            except ProcessLookupError:  # already ended (the replay's SIGKILL escalation)
+                pass
     code = _finish(proc)
     assert code == 1, proc.output
     line = _verdict(proc)
