@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Set up if needed, then run the main job: the paper scenario (8 s, intention "fast" published
+# Set up if needed, then run the main job: the default (rehab) scenario (8 s, intention "fast" published
 # on /gait/intention at sim time 4 s) on the lockstep ROS graph, and print the summary metrics.
 # Extra arguments go to main_job (e.g. scripts/main.sh --controller mfc).
 set -euo pipefail

@@ -1,5 +1,5 @@
 """
-The main job: the paper scenario on the lockstep ROS graph, with a real intention message.
+The main job: one scenario (default rehab) on the lockstep ROS graph, with a real intention.
 
 ``main_job [--controller NAME] [--scenario rehab|paper] [--gains FILE] [--duration 8]
 [--intention-at 4] [--out DIR] [--no-record]``

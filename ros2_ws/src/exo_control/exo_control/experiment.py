@@ -56,7 +56,7 @@ def build_gait(switch_at: Optional[float], *, gait_config=None, blend: Optional[
 
 def build_controllers(controller: str, *, gains_path=None, joints=ACTUATED_JOINTS,
                       dt: float = STEP_NS / 1e9, overrides=None):
-    """One controller per joint, from the gains YAML (Table 3 by default)."""
+    """One controller per joint, from the gains YAML (default: Table 3, controllers.yaml)."""
     from exo_control.gains import gains_for, load_gains
     from exo_control.laws import make_controller
     table = load_gains(gains_path)
