@@ -53,7 +53,7 @@ from exo_gait.chunks import ReferenceBuffer
 from exo_gait.messages import msg_to_chunk
 from exo_graph import contract
 from exo_graph import qos as graph_qos
-from exo_graph.runtime import ProcessExit, run_nodes, sim_time_overrides
+from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes, sim_time_overrides
 from exo_graph.stamps import stamp_ns_of
 
 NODE_PREFIX = 'mfanftsmc_'
@@ -271,13 +271,11 @@ def _bootstrap_parameters(args, overrides):
             description='actuated joints to control (one node each)'))
         boot.declare_parameter('controller', 'mfanftsmc', ParameterDescriptor(
             description=f'control law: one of {", ".join(controller_names())}'))
-        boot.declare_parameter('scenario', DEFAULT_SCENARIO, ParameterDescriptor(
-            description="scenario (rehab | paper): the law's gains, unless gains_file is set"))
+        scenario = declare_scenario(boot, "the law's gains, unless gains_file is set")
         boot.declare_parameter('gains_file', '', ParameterDescriptor(
             description="gains YAML (default: the scenario's gains of the law)"))
         joints = list(boot.get_parameter('joints').value)
         controller = boot.get_parameter('controller').value
-        scenario = boot.get_parameter('scenario').value
         gains_file = boot.get_parameter('gains_file').value or None
     finally:
         boot.destroy_node()
@@ -293,10 +291,10 @@ def _bootstrap_parameters(args, overrides):
     _check_gain_parameters(controller, overrides)
     if gains_file is None:
         try:
-            gains_file = str(load_scenario(scenario).gains_path(controller))
+            gains_file = str(scenario.gains_path(controller))
         except ValueError as exc:
             raise ValueError(f'parameter scenario: {exc}') from None
-    return joints, controller, scenario, gains_file
+    return joints, controller, scenario.name, gains_file
 
 
 def _check_gain_parameters(controller: str, overrides) -> None:
