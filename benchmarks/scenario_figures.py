@@ -27,11 +27,13 @@ LAWS = ('mfc', 'nftsmc', 'mfanftsmc', 'tde2')
 
 def figures_of(metrics: dict) -> dict:
     """The summary figures of one experiment's metrics."""
+    from exo_control.tune import objective_terms
     joints = metrics['joints']
     feet = metrics['feet']
     worst = max(joints, key=lambda j: joints[j]['max_abs_e'])
     return {
-        'max_ankle_error_mm': 1000 * max(max(f['max_abs_m'][1:]) for f in feet.values()),
+        # the tuner's own definition (both feet, D-H y and z)
+        'max_ankle_error_mm': 1000 * objective_terms(metrics)['max_ankle_error_m'],
         'feet_mm': {s: [round(1000 * v, 3) for v in f['max_abs_m']] for s, f in feet.items()},
         'limit_slow_s': sum(j['time_at_limit_before_switch_s'] for j in joints.values()),
         'limit_s': sum(j['time_at_limit_s'] for j in joints.values()),
