@@ -179,9 +179,9 @@ def test_realtime_killed_controller_gets_safe_torque_off(ros_domain_id):
         ros2_run('sim', 'exo_sim', 'sim_node', '--ros-args', '-p', 'mode:=realtime'),
         ros2_run('gait', 'exo_gait', 'gait_node'),
         ros2_run('knee', 'exo_control', 'mfanftsmc_node', '--ros-args', '-p',
-                 'joints:=[left_knee_fe]'),
+                 'joints:=[left_knee_fe]', '-p', 'mode:=realtime'),
         ros2_run('others', 'exo_control', 'mfanftsmc_node', '--ros-args', '-p',
-                 f'joints:=[{",".join(others)}]'),
+                 f'joints:=[{",".join(others)}]', '-p', 'mode:=realtime'),
     ]
     sim, gait, knee, rest = procs
 

@@ -79,7 +79,7 @@ def test_stale_state_is_zero(guard):
     d = good(guard, now=T + AGE + 1)
     assert type(d) is Zero and d.reason == 'stale state (50.0 ms old)' and d.new
     d = good(guard, now=T + 123_456_789)
-    assert d.reason == 'stale state (123.5 ms old)' and d.new   # a different text: new
+    assert d.reason == 'stale state (123.5 ms old)' and not d.new   # same kind: not new
 
 
 def test_the_checks_run_in_the_nodes_order(guard):
@@ -124,3 +124,62 @@ def test_parameters_are_integers():
     g = InputGuard(0.05 * 1e9, 1.5e7)
     assert (g.max_state_age_ns, g.reference_grace_ns) == (50_000_000, 15_000_000)
     assert g.fault is None
+
+
+# ---------------------------------------------------------------------------- StateGate
+def _gate(max_skip=1_000_000):
+    from exo_control.guard import Bounds, StateGate
+    return StateGate({'j': Bounds(-1.0, 2.0, 10.0)}, step_ns=1_000_000, max_skip_ns=max_skip)
+
+
+def _sample(gate, stamp_ms, q=0.5, qdot=0.0, names=('x', 'j')):
+    return gate.check(stamp_ms * 1_000_000, names, (0.0, q), (0.0, qdot))
+
+
+def test_state_gate_lockstep_accepts_only_the_next_step():
+    gate = _gate()
+    assert _sample(gate, 0) is None and gate.last_ns == 0
+    assert _sample(gate, 1) is None
+    dup = _sample(gate, 1)
+    assert dup.kind == 'stamp' and 'duplicate stamp t=0.001 s' in dup.reason
+    back = _sample(gate, 0)
+    assert 'goes back from t=0.001 s' in back.reason
+    ahead = _sample(gate, 100_001)
+    assert 'is not the next step t=0.002 s' in ahead.reason
+    skip = _sample(gate, 3)                     # a skipped step is refused in lockstep
+    assert skip is not None and gate.last_ns == 1_000_000
+    assert _sample(gate, 2) is None
+    assert gate.refused == {'stamp': 4, 'value': 0}
+
+
+def test_state_gate_realtime_skips_and_resynchronises_only_on_a_stream():
+    gate = _gate(max_skip=50_000_000)
+    assert _sample(gate, 0) is None
+    assert _sample(gate, 30) is None            # a skip within 50 ms
+    forged = _sample(gate, 100_000_000)         # one far-future sample: never followed
+    assert 'jumps 99999.970 s ahead' in forged.reason
+    assert _sample(gate, 31) is None            # the real stream goes on
+    # the process was stopped for 2 s: the stream is accepted after 3 consecutive samples
+    assert _sample(gate, 2031) is not None
+    assert _sample(gate, 2035) is not None
+    assert _sample(gate, 2036) is None and gate.last_ns == 2_036_000_000
+    assert _sample(gate, 2037) is None
+
+
+def test_state_gate_refuses_impossible_values_and_missing_joints():
+    gate = _gate()
+    assert _sample(gate, 0, q=1e3).kind == 'value'
+    assert 'j: q = 1000.0 rad is impossible' in _sample(gate, 0, q=1e3).reason
+    assert 'q = nan' in _sample(gate, 0, q=float('nan')).reason
+    assert 'qdot = 11.0 rad/s is beyond' in _sample(gate, 0, qdot=11.0).reason
+    assert 'qdot = inf' in _sample(gate, 0, qdot=float('inf')).reason
+    assert _sample(gate, 0, names=('x', 'y')).reason == 'no joint j'
+    assert gate.check(0, ('j',), (), ()).reason == 'no position or velocity for j'
+    assert gate.last_ns is None                 # nothing was accepted
+    assert _sample(gate, 0, q=2.0, qdot=-10.0) is None   # the bounds themselves are fine
+
+
+def test_state_gate_bad_arguments():
+    from exo_control.guard import StateGate
+    with pytest.raises(ValueError, match='max_skip_ns'):
+        StateGate({}, step_ns=1_000_000, max_skip_ns=10)

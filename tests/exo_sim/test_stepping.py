@@ -313,7 +313,8 @@ def test_realtime_jitter_and_overruns():
 
 def test_jitter_stats_figures():
     js = JitterStats()
-    assert js.figures() == {'jitter_mean_us': 0.0, 'jitter_std_us': 0.0, 'jitter_max_us': 0.0}
+    assert js.figures() == {'jitter_mean_us': 0.0, 'jitter_std_us': 0.0, 'jitter_max_us': 0.0,
+                            'jitter_p50_us': 0.0, 'jitter_p99_us': 0.0}
     for x in (10.0, 20.0, 30.0):
         js.add(x)
     figs = js.figures()
@@ -336,7 +337,8 @@ def test_realtime_status_values_order_and_types():
     run_on_time(st, 3)
     values = st.status_values()
     assert list(values) == ['steps', 'overruns', 'late_commands', 'jitter_mean_us',
-                            'jitter_std_us', 'jitter_max_us', 'sim_time_s',
+                            'jitter_std_us', 'jitter_max_us', 'jitter_p50_us', 'jitter_p99_us',
+                            'fresh_command_fraction', 'sim_time_s',
                             f'safe_torque_off_steps/{A}', f'safe_torque_off_steps/{B}']
     assert values['steps'] == 3 and values['sim_time_s'] == 0.003
     assert values[f'safe_torque_off_steps/{A}'] == 0
@@ -348,3 +350,51 @@ def test_realtime_observation_is_state_k():
     run_on_time(st, 2)
     obs = st.observe()
     assert obs.stamp_ns == 2 * STEP and obs.q == (2.0,) * 12
+
+
+def test_jitter_percentiles_from_the_histogram():
+    js = JitterStats()
+    # 98 on-time steps (12.3 us late), one 1.5 ms late, one early (counts as 0)
+    for _ in range(98):
+        js.add(12.3)
+    js.add(1500.2)
+    js.add(-40.0)
+    assert js.percentile(50) == 13.0          # upper edge of the 12 us bin
+    assert js.percentile(99) == 13.0          # rank 99 of 100: still on time
+    assert js.percentile(100) == 1501.0
+    assert js.histogram() == {0: 1, 12: 98, 1500: 1}
+    js.add(250_000.0)                          # beyond the histogram: the maximum
+    assert js.percentile(100) == 250_000.0
+    with pytest.raises(ValueError, match='p: expected'):
+        js.percentile(0)
+
+
+def test_realtime_fresh_fraction_command_ages_window_and_verdict():
+    st, _ = realtime(expected=(A, B), timeout_ns=3 * STEP)
+    run_on_time(st, 1)                         # step 0: nothing received: both off
+    st.command(A, 0, 1.0)
+    st.command(B, 0, 1.0)
+    run_on_time(st, 3)                         # steps 1..3: ages 1..3 ms, fresh
+    st.command(A, 3 * STEP, 1.0)
+    run_on_time(st, 1)                         # step 4: A age 1, B age 4 > 3: B off
+    assert st.fresh_steps == 3 and st.steps == 5
+    assert st.fresh_command_fraction() == pytest.approx(0.6)
+    assert st.command_ages == {-1: 2, 1: 3, 2: 2, 3: 2, 4: 1}
+    assert st.window() == (5, 2)
+    assert st.window() == (0, 0)
+    assert st.status_values()['fresh_command_fraction'] == 0.6
+    verdict = st.verdict(0.5)                  # B: 2 of 5 steps off
+    assert verdict.ok and verdict.worst_joint == B
+    assert verdict.worst_off_fraction == pytest.approx(0.4)
+    assert not st.verdict(0.01).ok
+    assert 'NOT under control' in st.verdict(0.01).text()
+    assert 'fresh commands on 60.00% of steps' in verdict.text()
+    stats = st.statistics()
+    assert stats['command_age_steps'] == {'-1': 2, '1': 3, '2': 2, '3': 2, '4': 1}
+    assert sum(stats['lateness_us'].values()) == 5
+    assert stats['counters'] == st.status_values()
+
+
+def test_realtime_verdict_of_an_empty_run_is_not_under_control():
+    st, _ = realtime()
+    assert not st.verdict(0.01).ok

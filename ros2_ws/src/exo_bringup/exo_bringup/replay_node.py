@@ -75,17 +75,23 @@ class ReplayNode(Node):
 
     # -------------------------------------------------------------- start-up
     def _not_ready(self) -> List[str]:
-        """Joints whose controller node is not discovered yet."""
+        """
+        Joints whose controller node is not discovered yet.
+
+        Each joint's node subscribes to the reference and publishes its command; the controller
+        process's one /joint_states subscription (on one of its nodes) must be matched too.
+        """
         state_subs = {i.node_name for i in
-                      self.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)}
+                      self.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)
+                      if i.node_name.startswith(contract.CONTROLLER_NODE_PREFIX)}
         ref_subs = {i.node_name for i in
                     self.get_subscriptions_info_by_topic(contract.REFERENCE_TOPIC)}
         missing = [j for j in self.joints
-                   if contract.controller_node_name(j) not in state_subs
-                   or contract.controller_node_name(j) not in ref_subs
+                   if contract.controller_node_name(j) not in ref_subs
                    or self.cmd_subs[j].get_publisher_count() < 1]
-        if not missing and (self.state_pub.get_subscription_count() < len(self.joints)
-                            or self.ref_pub.get_subscription_count() < len(self.joints)):
+        if not state_subs or (not missing and (
+                self.state_pub.get_subscription_count() < len(state_subs)
+                or self.ref_pub.get_subscription_count() < len(self.joints))):
             return list(self.joints)
         return missing
 

@@ -73,6 +73,7 @@ launch:
     exec: mfanftsmc_node
     output: screen
     param:
+    - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
@@ -85,6 +86,7 @@ launch:
     exec: mfanftsmc_node
     output: screen
     param:
+    - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
@@ -98,6 +100,7 @@ launch:
     exec: mfanftsmc_node
     output: screen
     param:
+    - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
@@ -111,6 +114,7 @@ launch:
     exec: mfanftsmc_node
     output: screen
     param:
+    - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
@@ -124,6 +128,7 @@ launch:
     exec: mfanftsmc_node
     output: screen
     param:
+    - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
@@ -137,6 +142,7 @@ launch:
     exec: mfanftsmc_node
     output: screen
     param:
+    - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
@@ -150,6 +156,7 @@ launch:
     exec: mfanftsmc_node
     output: screen
     param:
+    - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
@@ -163,6 +170,7 @@ launch:
     exec: mfanftsmc_node
     output: screen
     param:
+    - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
@@ -176,6 +184,7 @@ launch:
     exec: mfanftsmc_node
     output: screen
     param:
+    - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
@@ -189,6 +198,7 @@ launch:
     exec: mfanftsmc_node
     output: screen
     param:
+    - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}
@@ -202,6 +212,7 @@ launch:
     exec: mfanftsmc_node
     output: screen
     param:
+    - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
     - {name: gains_file, value: $(var gains_file)}

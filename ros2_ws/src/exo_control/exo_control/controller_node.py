@@ -6,9 +6,26 @@ The controller layer: one rclpy node per actuated joint, all in one process and 
 Each node ``mfanftsmc_<joint>`` reacts to every ``/joint_states`` sample: it looks up the gait
 reference for that sample's stamp (from the ``/gait/reference`` chunks), asks its input guard
 (:class:`exo_control.guard.InputGuard`) what to do, runs its law (:mod:`exo_control.laws`) and
-publishes ``/<joint>/effort_command`` (stamped with the state's stamp) and
+publishes ``/<joint>/effort_command`` (stamped with the state's stamp) and then
 ``/<joint>/controller_state`` (the 11 step-record fields). The node holds no control code and no
 knowledge of any particular law of its own: it is an adapter between ROS and those two classes.
+
+The hot path (what intra-process communication would give, with rclpy's Python message
+conversion taken out):
+
+* one raw ``/joint_states`` subscription per process (:class:`StateFanout`, on the process's
+  first joint node), decoded once with :mod:`exo_graph.codecs` and handed to every joint node of
+  the process; each node keeps its own name, parameters and publishers;
+* the command and the controller state are encoded by precompiled codecs and published as
+  serialized bytes (byte for byte what rclpy would send; tested);
+* the controllers are off ``/clock``: a node's time is the newest state's stamp (the state age
+  check compares stamps), in both modes, so ``use_sim_time`` defaults to false here.
+
+``mode`` (``lockstep`` | ``realtime``, as the simulator's) chooses the QoS of ``/joint_states``
+and the commands (:func:`exo_graph.qos.joint_states_qos`): in realtime, best effort keep-last 1
+(the newest sample wins), and the process's executor thread asks for ``rt_priority``
+(SCHED_FIFO), ``cpus`` (affinity) and ``lock_memory`` (:mod:`exo_graph.realtime`; a warning
+where not permitted) with the garbage collector disabled.
 
 Parameters come from the law's declaration: ``gain_<key>`` (lower-cased) for every key of the
 law's gains (:meth:`exo_control.laws.JointController.gain_parameters`, i.e. its ``gains_type``
@@ -16,9 +33,11 @@ fields with their YAML names), none hand-listed; a ``gain_<key>`` set for a key 
 does not have is a one-line error (exit 2).
 
 Safety (the guard's decisions): until it has a state and a reference it publishes nothing (and
-logs once what it is waiting for). A stale state (older than ``max_state_age`` on the node's
-clock), a NaN/inf input, or a reference that has run out make it command zero torque and log why;
-when the inputs are good again it resets its law and recovers.
+logs once what it is waiting for). A stale state (``max_state_age`` behind the newest state
+received), a NaN/inf input, or a reference that has run out make it command zero torque and log
+why (throttled); when the inputs are good again it resets its law and recovers. A sample the
+process's :class:`~exo_control.guard.StateGate` refuses (not the expected next stamp, or a
+physically impossible value) is answered by no node at all (:class:`StateFanout`).
 
 Start-up checks: each law declares its own
 (:meth:`~exo_control.laws.JointController.startup_checks`, logged once per node: info when a
@@ -32,8 +51,9 @@ gives for the same plant.
 
 from __future__ import annotations
 
+import gc
 import math
-from typing import Dict, Mapping, Optional, Tuple
+from typing import Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterUninitializedException
@@ -44,19 +64,22 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
 from exo_control.gains import gains_for, load_gains
-from exo_control.guard import InputGuard, Step, Zero
-from exo_control.laws import controller_names, CONTROLLERS, make_controller, StepRecord
-from exo_control.messages import controller_state_msg, effort_command_msg
+from exo_control.guard import Bounds, InputGuard, StateGate, Step, Zero
+from exo_control.laws import controller_names, CONTROLLERS, FIELDS, make_controller, StepRecord
+from exo_control.messages import CONTROLLER_STATE_LABEL
 from exo_description.model import ACTUATED_JOINTS
 from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_gait.chunks import ReferenceBuffer
 from exo_gait.messages import msg_to_chunk
 from exo_graph import contract
 from exo_graph import qos as graph_qos
-from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes, sim_time_overrides
-from exo_graph.stamps import stamp_ns_of
+from exo_graph import realtime
+from exo_graph.codecs import EffortCommandCodec, Float64MultiArrayCodec, JointStateDecoder
+from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes
+from exo_graph.throttle import shorten, Throttle
 
-NODE_PREFIX = 'mfanftsmc_'
+NODE_PREFIX = contract.CONTROLLER_NODE_PREFIX
+#: At most one line per this many seconds per cause of a per-message warning.
 _LOG_THROTTLE_S = 1.0
 #: Where the start-up checks take J (the text of their log lines).
 _INERTIA_CONTEXT = 'effective inertia at the neutral pose, wearer {mass:g} kg / {height:g} m'
@@ -80,11 +103,13 @@ class JointControllerNode(Node):
     """
 
     def __init__(self, *, joint: str, controller: str, table: dict,
-                 parameter_overrides: Optional[list] = None, scenario: str = DEFAULT_SCENARIO):
+                 parameter_overrides: Optional[list] = None, scenario: str = DEFAULT_SCENARIO,
+                 mode: str = 'lockstep'):
         super().__init__(NODE_PREFIX + joint, parameter_overrides=parameter_overrides or [])
         self.joint = joint
         self.declare_parameter('max_state_age', 0.05, ParameterDescriptor(
-            description='a state older than this (s, node clock) commands zero torque'))
+            description='a state older than this (s of sim time, behind the newest state '
+                        'received) commands zero torque'))
         self.declare_parameter('reference_grace', 0.05, ParameterDescriptor(
             description='a state this far (s) beyond the received reference waits for the next '
                         'chunk; further beyond, the reference has run out: zero torque'))
@@ -105,24 +130,27 @@ class JointControllerNode(Node):
         self.scenario = scenario
         self.guard = InputGuard(int(self.get_parameter('max_state_age').value * 1e9),
                                 int(self.get_parameter('reference_grace').value * 1e9))
-        self._pending: Optional[JointState] = None
+        self._pending = None
         self.law = make_controller(controller, gains_for(controller, joint, table,
                                                          overrides or None))
         self.controller_name = controller
         self.reference = ReferenceBuffer()
         self._column: Optional[int] = None
         self._state_index = {}
-        self._last_log = {}
+        self._throttle = Throttle(_LOG_THROTTLE_S)
         self.commands_sent = 0
+        #: the newest state stamp the process has received (set by its StateFanout)
+        self.now_ns = 0
+        self._cmd_codec = EffortCommandCodec(joint)
+        self._state_codec = Float64MultiArrayCodec(CONTROLLER_STATE_LABEL, len(FIELDS),
+                                                   len(FIELDS))
         self.cmd_pub = self.create_publisher(JointState, contract.effort_command_topic(joint),
-                                             graph_qos.EFFORT_COMMAND_QOS)
+                                             graph_qos.effort_command_qos(mode))
         self.state_pub = self.create_publisher(Float64MultiArray,
                                                contract.controller_state_topic(joint),
                                                graph_qos.CONTROLLER_STATE_QOS)
         self.create_subscription(JointTrajectory, contract.REFERENCE_TOPIC, self._on_reference,
                                  graph_qos.REFERENCE_QOS)
-        self.create_subscription(JointState, contract.JOINT_STATES_TOPIC, self._on_state,
-                                 graph_qos.JOINT_STATES_QOS)
         self.get_logger().info(f'{controller} controller for {joint} ready '
                                f'(gains: {self.law.gains})')
 
@@ -142,12 +170,17 @@ class JointControllerNode(Node):
         self.reference.add(chunk)
         if self._pending is not None:
             pending, self._pending = self._pending, None
-            self._on_state(pending)
+            self.on_state(pending)
 
-    def _on_state(self, msg: JointState) -> None:
+    def on_state(self, msg) -> None:
+        """
+        Answer one ``/joint_states`` sample (a :class:`exo_graph.codecs.JointStateView`).
+
+        Called by the process's :class:`StateFanout` for every sample it accepts.
+        """
         self._pending = None
-        stamp = stamp_ns_of(msg.header.stamp)
-        names = tuple(msg.name)
+        stamp = msg.stamp_ns
+        names = msg.name
         index = self._state_index.get(names)
         if index is None:
             if self.joint not in names:
@@ -162,8 +195,7 @@ class JointControllerNode(Node):
         covered = reference.covered_until_ns
         ref = None if covered is None or q is None or qdot is None else \
             reference.lookup(stamp, self._column)
-        decision = self.guard.check(stamp, q, qdot, ref, covered,
-                                    self.get_clock().now().nanoseconds)
+        decision = self.guard.check(stamp, q, qdot, ref, covered, self.now_ns)
         if type(decision) is Step:
             if decision.recovered_from is not None:
                 self.get_logger().info(f'inputs good again after: {decision.recovered_from}; '
@@ -183,22 +215,116 @@ class JointControllerNode(Node):
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, stamp: int, rec: StepRecord) -> None:
-        self.cmd_pub.publish(effort_command_msg(stamp, self.joint, rec.tau))
-        self.state_pub.publish(controller_state_msg(rec))
+        # the command first: the simulator waits for it; the record is for the recorder
+        self.cmd_pub.publish(self._cmd_codec.encode(stamp, rec.tau))
+        self.state_pub.publish(self._state_codec.encode(rec))
         self.commands_sent += 1
 
     def _zero(self, stamp: int, decision: Zero) -> None:
         if decision.new:
-            self.get_logger().warning(f'commanding zero torque: {decision.reason}')
-        self.cmd_pub.publish(effort_command_msg(stamp, self.joint, 0.0))
+            self._warn('zero', f'commanding zero torque: {decision.reason}')
+        self.cmd_pub.publish(self._cmd_codec.encode(stamp, 0.0))
         self.commands_sent += 1
 
     def _warn(self, key: str, text: str) -> None:
-        now = self.get_clock().now().nanoseconds
-        last = self._last_log.get(key)
-        if last is None or now - last > _LOG_THROTTLE_S * 1e9 or now < last:
-            self._last_log[key] = now
-            self.get_logger().warning(text)
+        line = self._throttle.text(key, text)
+        if line is not None:
+            self.get_logger().warning(line)
+
+
+class StateFanout:
+    """
+    The process's one ``/joint_states`` subscription, handed to each of its joint nodes.
+
+    Parameters
+    ----------
+    nodes : sequence of JointControllerNode
+        The process's joint nodes; the subscription is created on the first one.
+    qos : rclpy.qos.QoSProfile
+        The subscription's profile (the stepping mode's, :func:`exo_graph.qos.joint_states_qos`).
+    gate : exo_control.guard.StateGate
+        Which samples the process accepts at all.
+
+    Notes
+    -----
+    The sample is taken raw and decoded once (:class:`exo_graph.codecs.JointStateDecoder`).
+    A sample that does not decode, or that the gate refuses (not the expected next stamp, or a
+    physically impossible value), is answered by no node and logged (throttled, per reason);
+    a byte-identical repeat of the last accepted sample (the realtime simulator repeats state 0
+    until every joint has answered it) is dropped silently. Each node answers an accepted
+    sample in the process's node order, which is the order the commands are published in.
+
+    """
+
+    def __init__(self, nodes: Sequence[JointControllerNode], qos, gate: StateGate) -> None:
+        if not nodes:
+            raise ValueError('nodes: the process has no joint nodes')
+        self.nodes: List[JointControllerNode] = list(nodes)
+        self.host = self.nodes[0]
+        self.gate = gate
+        self.decoder = JointStateDecoder()
+        self.samples = 0
+        self.repeats = 0
+        self._last_data = b''
+        self._throttle = Throttle(_LOG_THROTTLE_S)
+        self.subscription = self.host.create_subscription(
+            JointState, contract.JOINT_STATES_TOPIC, self._on_raw, qos, raw=True)
+
+    def _refuse(self, cause: str, text: str) -> None:
+        line = self._throttle.text(cause, f'refusing a /joint_states sample: {text}')
+        if line is not None:
+            self.host.get_logger().warning(line)
+
+    def _on_raw(self, data: bytes) -> None:
+        if data == self._last_data:
+            self.repeats += 1
+            return
+        try:
+            msg = self.decoder.decode(data)
+        except ValueError as exc:
+            self._refuse('undecodable', f'it does not decode: {shorten(str(exc))}')
+            return
+        refusal = self.gate.check(msg.stamp_ns, msg.name, msg.position, msg.velocity)
+        if refusal is not None:
+            self._refuse(refusal.kind, shorten(refusal.reason, 300))
+            return
+        self._last_data = data
+        self.samples += 1
+        now = msg.stamp_ns
+        for node in self.nodes:
+            node.now_ns = now
+            node.on_state(msg)
+
+
+def state_gate(joints: Sequence[str], *, mode: str, margin: float, speed_factor: float,
+               max_skip: float) -> StateGate:
+    """
+    Build the process's :class:`~exo_control.guard.StateGate` from the model's joint limits.
+
+    Parameters
+    ----------
+    joints : sequence of str
+        The process's joints.
+    mode : str
+        ``lockstep`` (every step's stamp, in order) or ``realtime`` (skips up to ``max_skip``).
+    margin : float
+        rad added on both sides of the URDF range (Table 1's limitation column, the plant's
+        hard stops).
+    speed_factor : float
+        Multiple of the documented speed limit (Table 1) that is still plausible.
+    max_skip : float
+        Realtime: the largest accepted stamp increment (s).
+
+    """
+    from exo_description.model import load_joint_limits
+    limits = load_joint_limits()
+    bounds = {}
+    for j in joints:
+        lim = limits.get(j)
+        bounds[j] = Bounds(lim.lower - margin, lim.upper + margin, lim.velocity * speed_factor)
+    skip = contract.STEP_NS if mode == 'lockstep' else max(int(round(max_skip * 1e9)),
+                                                           contract.STEP_NS)
+    return StateGate(bounds, step_ns=contract.STEP_NS, max_skip_ns=skip)
 
 
 def _positive_param(node: Node, name: str, default: float, description: str) -> float:
@@ -274,11 +400,36 @@ def _bootstrap_parameters(args, overrides):
         scenario = declare_scenario(boot, "the law's gains, unless gains_file is set")
         boot.declare_parameter('gains_file', '', ParameterDescriptor(
             description="gains YAML (default: the scenario's gains of the law)"))
+        boot.declare_parameter('mode', 'lockstep', ParameterDescriptor(
+            description="the simulator's stepping mode: lockstep | realtime (QoS and, in "
+                        'realtime, the scheduling below)'))
+        boot.declare_parameter('rt_priority', 80, ParameterDescriptor(
+            description='realtime mode: SCHED_FIFO priority of the executor thread (0: none)'))
+        boot.declare_parameter('cpus', [1], ParameterDescriptor(
+            description='realtime mode: CPUs the executor thread may run on ([]: any)'))
+        boot.declare_parameter('lock_memory', True, ParameterDescriptor(
+            description='realtime mode: lock the process memory (mlockall)'))
+        boot.declare_parameter('state_margin', 0.1, ParameterDescriptor(
+            description='rad beyond the joint range (URDF hard stops) a measured q is refused'))
+        boot.declare_parameter('state_speed_factor', 2.0, ParameterDescriptor(
+            description='a measured speed beyond this multiple of the documented joint speed '
+                        'limit is refused'))
+        boot.declare_parameter('max_state_skip', 0.05, ParameterDescriptor(
+            description='realtime mode: largest accepted jump of the state stamp (s); '
+                        'lockstep accepts only the next step'))
         joints = list(boot.get_parameter('joints').value)
         controller = boot.get_parameter('controller').value
         gains_file = boot.get_parameter('gains_file').value or None
+        mode = boot.get_parameter('mode').value
+        rt = {'priority': int(boot.get_parameter('rt_priority').value),
+              'cpus': [int(c) for c in boot.get_parameter('cpus').value],
+              'lock_memory': bool(boot.get_parameter('lock_memory').value)}
+        gate = {'margin': float(boot.get_parameter('state_margin').value),
+                'speed_factor': float(boot.get_parameter('state_speed_factor').value),
+                'max_skip': float(boot.get_parameter('max_state_skip').value)}
     finally:
         boot.destroy_node()
+    graph_qos.joint_states_qos(mode)  # a bad mode: one line, exit 2
     unknown = [j for j in joints if j not in ACTUATED_JOINTS]
     if unknown or not joints:
         raise ValueError(f'parameter joints: unknown or empty {unknown or joints}; known: '
@@ -288,13 +439,19 @@ def _bootstrap_parameters(args, overrides):
     if controller not in controller_names():
         raise ValueError(f'parameter controller: unknown {controller!r}; choose from '
                          f'{", ".join(controller_names())}')
+    if not 0 <= rt['priority'] <= 99:
+        raise ValueError(f'parameter rt_priority: expected 0..99, got {rt["priority"]}')
+    for name, key in (('state_margin', 'margin'), ('state_speed_factor', 'speed_factor'),
+                      ('max_state_skip', 'max_skip')):
+        if not (math.isfinite(gate[key]) and gate[key] >= 0):
+            raise ValueError(f'parameter {name}: expected a number >= 0, got {gate[key]}')
     _check_gain_parameters(controller, overrides)
     if gains_file is None:
         try:
             gains_file = str(scenario.gains_path(controller))
         except ValueError as exc:
             raise ValueError(f'parameter scenario: {exc}') from None
-    return joints, controller, scenario.name, gains_file
+    return Bootstrap(joints, controller, scenario.name, gains_file, mode, rt, gate)
 
 
 def _check_gain_parameters(controller: str, overrides) -> None:
@@ -316,15 +473,40 @@ def _check_gain_parameters(controller: str, overrides) -> None:
                          f'parameters: {", ".join(declared)})')
 
 
+class Bootstrap(NamedTuple):
+    """The process-wide parameters read before the joint nodes exist."""
+
+    joints: List[str]
+    controller: str
+    scenario: str
+    gains_file: str
+    mode: str
+    rt: dict
+    gate: dict
+
+
 def build_nodes(args, exit_: ProcessExit):
-    """Build the per-joint nodes of this process."""
-    overrides = sim_time_overrides(args)
-    joints, controller, scenario, gains_file = _bootstrap_parameters(args, overrides)
-    table = load_gains(gains_file)
-    nodes = [JointControllerNode(joint=j, controller=controller, table=table,
-                                 parameter_overrides=overrides, scenario=scenario)
-             for j in joints]
+    """
+    Build the per-joint nodes of this process and its one ``/joint_states`` subscription.
+
+    In realtime mode the calling (executor) thread also gets its realtime settings, and the
+    garbage collector is disabled for the rest of the process.
+    """
+    boot = _bootstrap_parameters(args, [])
+    table = load_gains(boot.gains_file)
+    nodes = [JointControllerNode(joint=j, controller=boot.controller, table=table,
+                                 scenario=boot.scenario, mode=boot.mode)
+             for j in boot.joints]
     run_startup_checks(nodes)
+    StateFanout(nodes, graph_qos.joint_states_qos(boot.mode),
+                state_gate(boot.joints, mode=boot.mode, **boot.gate))
+    gc.collect()
+    gc.freeze()  # the start-up objects: out of every later collection
+    if boot.mode == 'realtime':
+        log = nodes[0].get_logger()
+        for setting in realtime.apply(**boot.rt):
+            (log.info if setting.ok else log.warning)(f'realtime: {setting.text}')
+        gc.disable()
     return nodes
 
 

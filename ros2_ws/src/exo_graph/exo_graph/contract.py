@@ -30,6 +30,8 @@ STEP_NS = 1_000_000
 INTENTIONS = ('fast', 'slow')
 #: Values on /gait/mode, in the order a switch goes through them.
 MODES = ('slow', 'transition', 'fast')
+#: The simulator's stepping modes (``mode`` of the simulator and of the controller layer).
+STEPPING_MODES = ('lockstep', 'realtime')
 
 #: Node names.
 SIM_NODE = 'sim_node'

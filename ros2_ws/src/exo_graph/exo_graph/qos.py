@@ -15,7 +15,7 @@ from exo_description.model import ACTUATED_JOINTS
 from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, controller_state_topic,
                                 CONTROLLER_STATE_TYPE, effort_command_topic, EFFORT_COMMAND_TYPE,
                                 JOINT_STATES_TOPIC, JOINT_STATES_TYPE, MODE_TOPIC, MODE_TYPE,
-                                REFERENCE_TOPIC, REFERENCE_TYPE)
+                                REFERENCE_TOPIC, REFERENCE_TYPE, STEPPING_MODES)
 
 #: History depth of the per-step topics (1 s at 1 kHz).
 STEP_HISTORY = 1000
@@ -54,7 +54,37 @@ INTENTION_QOS = _reliable(10)
 #: /sim/status: the simulator's counters (realtime mode), latched.
 SIM_STATUS_QOS = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
 
-#: Topic -> (type, QoS) of everything the graph publishes.
+
+# Realtime mode: the latest sample wins. A best-effort keep-last-1 writer and reader never
+# queue, so an overloaded reader skips to the newest state (or command) instead of working
+# through a backlog of stale ones (with the reliable depth-1000 profiles above, an overload
+# became a constant backlog of about 1 s). Volatile: nothing is replayed to a late reader.
+_LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                     reliability=ReliabilityPolicy.BEST_EFFORT,
+                     durability=DurabilityPolicy.VOLATILE, liveliness=LivelinessPolicy.AUTOMATIC)
+#: /joint_states in realtime mode: best effort, keep last 1.
+JOINT_STATES_REALTIME_QOS = _LATEST
+#: /<joint>/effort_command in realtime mode: best effort, keep last 1.
+EFFORT_COMMAND_REALTIME_QOS = _LATEST
+
+
+def joint_states_qos(mode: str) -> QoSProfile:
+    """Return the /joint_states profile of stepping ``mode`` (``lockstep`` | ``realtime``)."""
+    return JOINT_STATES_REALTIME_QOS if _mode(mode) == 'realtime' else JOINT_STATES_QOS
+
+
+def effort_command_qos(mode: str) -> QoSProfile:
+    """Return the /<joint>/effort_command profile of stepping ``mode``."""
+    return EFFORT_COMMAND_REALTIME_QOS if _mode(mode) == 'realtime' else EFFORT_COMMAND_QOS
+
+
+def _mode(mode: str) -> str:
+    if mode not in STEPPING_MODES:
+        raise ValueError(f'parameter mode: {mode!r} is not one of {", ".join(STEPPING_MODES)}')
+    return mode
+
+
+#: Topic -> (type, QoS) of everything the graph publishes (lockstep profiles).
 GRAPH_TOPICS = {
     CLOCK_TOPIC: (CLOCK_TYPE, CLOCK_QOS),
     JOINT_STATES_TOPIC: (JOINT_STATES_TYPE, JOINT_STATES_QOS),

@@ -18,11 +18,22 @@ Modes
     that waits longer than ``step_timeout`` (wall s) is reported (the missing joints and a
     counter); after ``stall_limit`` the node stops with an error and exit code 1.
 ``realtime``
-    Steps on the wall clock at 1 kHz, zero-order-holding the latest command per joint; a
-    command older than ``command_timeout`` (sim s) is replaced by zero torque (safe torque off).
-    Counts missing/stale commands per joint, late commands, overruns and the step period's
-    jitter; publishes them on ``/sim/status`` (``diagnostic_msgs/msg/DiagnosticArray``, latched)
-    every second and at the end, and logs them at exit.
+    After discovery, state 0 is published (every 20 ms) until every expected joint has answered it;
+    then the node steps on the wall clock at 1 kHz (absolute deadlines on the monotonic clock),
+    zero-order-holding the latest command per joint; a command older than ``command_timeout`` (sim
+    s) is replaced by zero torque (safe torque off). ``/joint_states`` and the commands are best
+    effort, keep-last 1 (:data:`exo_graph.qos.JOINT_STATES_REALTIME_QOS`): the newest sample wins,
+    no backlog. The stepping thread asks for ``rt_priority`` (SCHED_FIFO), ``cpus`` and
+    ``lock_memory`` (:mod:`exo_graph.realtime`; a warning where not permitted) and runs with the
+    garbage collector paused. Counts missing/stale commands per joint, late commands, overruns, the
+    step-start lateness (mean, std, max, p50, p99) and the fraction of steps with a fresh command
+    for every joint; publishes them on ``/sim/status`` (``diagnostic_msgs/msg/DiagnosticArray``,
+    latched) every second and at the end, and logs them at exit (``realtime counters: k=v, ...``).
+    An overload is loud: a (throttled) warning whenever more than ``max_safe_torque_off`` of the
+    steps of the last second had safe torque off on some joint, a verdict line at the end, and a
+    completed run that was not under control (a joint with safe torque off on more than
+    ``max_safe_torque_off`` of its steps) exits 3. ``stats_file`` (a path) receives the counters
+    and the histograms of step lateness and command age as JSON at the end.
 
 Measurement noise: ``noise_q_std`` (rad) and ``noise_qdot_std`` (rad/s), default 0, add
 Gaussian noise to the actuated joints' position and velocity in the published ``/joint_states``
@@ -30,7 +41,12 @@ only (the plant's true state is unchanged), from a generator seeded by ``noise_s
 (:mod:`exo_sim.noise`), so lockstep runs stay deterministic.
 
 With ``duration`` > 0 (sim s) the node exits 0 after that many steps (the launch file then shuts
-the graph down).
+the graph down); 3 for a realtime run that was not under control; 1 for a lockstep stall or a
+start-up that did not complete within ``start_timeout`` (the log names what was missing).
+
+Messages on the hot path are encoded and decoded with :mod:`exo_graph.codecs` (raw CDR, byte
+for byte what rclpy sends). A command is taken only from its own joint's topic and only for
+that joint's name; anything else is refused with a throttled warning.
 
 The stepping itself (what a step waits for, the plant step, the timeout/stall and realtime
 counters) is plain Python in :mod:`exo_sim.stepping`; this node is its graph adapter.
@@ -38,10 +54,11 @@ counters) is plain Python in :mod:`exo_sim.stepping`; this node is its graph ada
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 import time
-from typing import Dict, Optional
+from typing import Dict, Optional, Tuple
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
@@ -56,16 +73,21 @@ from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
 from exo_gait.messages import msg_to_chunk
 from exo_graph import contract
 from exo_graph import qos as graph_qos
-from exo_graph.contract import STEP_NS
+from exo_graph import realtime
+from exo_graph.codecs import decode_effort_command, encode_clock, JointStateCodec
+from exo_graph.contract import STEP_NS, STEPPING_MODES as MODES
 from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes
-from exo_graph.stamps import stamp_ns_of
-from exo_sim.messages import clock_msg, joint_state_msg, time_msg
+from exo_graph.throttle import shorten, Throttle
+from exo_sim.messages import JOINT_STATES_FRAME, time_msg
 from exo_sim.noise import MeasurementNoise
 from exo_sim.stepping import (LockstepStepper, Offer, RealtimeStepper, SlowStep, Stall)
 
-MODES = ('lockstep', 'realtime')
 #: The controller layer's node names are this prefix + the joint name.
-CONTROLLER_NODE_PREFIX = 'mfanftsmc_'
+CONTROLLER_NODE_PREFIX = contract.CONTROLLER_NODE_PREFIX
+#: Exit code of a completed realtime run that was not under control.
+EXIT_NOT_UNDER_CONTROL = 3
+#: Exit code of a lockstep stall or a start-up that did not complete.
+EXIT_STALLED = 1
 
 
 def _float_param(node: Node, name: str, default: float, description: str) -> float:
@@ -123,6 +145,32 @@ class SimNode(Node):
         self.command_timeout = _float_param(self, 'command_timeout', 0.02,
                                             'realtime: a command older than this (sim s) '
                                             'is replaced by zero torque')
+        self.max_safe_torque_off = _float_param(
+            self, 'max_safe_torque_off', 0.01,
+            'realtime: the largest fraction of steps with safe torque off (per joint, and per '
+            '1 s window for the warning) of a run under control; beyond it a completed run '
+            'exits 3')
+        if not 0 <= self.max_safe_torque_off <= 1:
+            raise ValueError('parameter max_safe_torque_off: expected a fraction in 0..1, got '
+                             f'{self.max_safe_torque_off}')
+        self.start_timeout = _float_param(self, 'start_timeout', 60.0,
+                                          'wall s to wait for discovery, the first reference '
+                                          'and (realtime) the answers to state 0; then exit 1')
+        self.declare_parameter('rt_priority', 90, d(
+            description='realtime: SCHED_FIFO priority of the stepping thread (0: none)'))
+        self.declare_parameter('cpus', [0], d(
+            description='realtime: CPUs the stepping thread may run on ([]: any)'))
+        self.declare_parameter('lock_memory', True, d(
+            description='realtime: lock the process memory (mlockall)'))
+        self.rt = {'priority': int(self.get_parameter('rt_priority').value),
+                   'cpus': [int(c) for c in self.get_parameter('cpus').value],
+                   'lock_memory': bool(self.get_parameter('lock_memory').value)}
+        if not 0 <= self.rt['priority'] <= 99:
+            raise ValueError(f'parameter rt_priority: expected 0..99, got {self.rt["priority"]}')
+        self.declare_parameter('stats_file', '', d(
+            description='realtime: write the counters and the lateness / command-age '
+                        'histograms to this JSON file at the end'))
+        self.stats_file = self.get_parameter('stats_file').value
         self.end_linger = _float_param(self, 'end_linger', 0.5,
                                        'wall s to stay up after the last step, so that the '
                                        "last steps' messages reach recorders before shutdown")
@@ -162,18 +210,23 @@ class SimNode(Node):
         self.plant = None
         self.first_chunk = None
         self.lock = threading.Lock()
+        self._throttle = Throttle(1.0)
+        self._state_codec = JointStateCodec(ALL_JOINTS, JOINT_STATES_FRAME)
 
         self.clock_pub = self.create_publisher(Clock, contract.CLOCK_TOPIC, graph_qos.CLOCK_QOS)
         self.state_pub = self.create_publisher(JointState, contract.JOINT_STATES_TOPIC,
-                                               graph_qos.JOINT_STATES_QOS)
+                                               graph_qos.joint_states_qos(self.mode))
         self.status_pub = self.create_publisher(DiagnosticArray, contract.SIM_STATUS_TOPIC,
                                                 graph_qos.SIM_STATUS_QOS)
+        command_qos = graph_qos.effort_command_qos(self.mode)
         for joint in ACTUATED_JOINTS:
             self.create_subscription(JointState, contract.effort_command_topic(joint),
-                                     self._on_command, graph_qos.EFFORT_COMMAND_QOS)
+                                     lambda data, j=joint: self._on_command(j, data),
+                                     command_qos, raw=True)
         self.create_subscription(JointTrajectory, contract.REFERENCE_TOPIC, self._on_reference,
                                  graph_qos.REFERENCE_QOS)
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self._created = time.monotonic()
         self._watch = self.create_timer(0.02, self._watchdog, clock=steady)
         self.started = False
         self.get_logger().info(
@@ -186,21 +239,33 @@ class SimNode(Node):
         return self.stepper.k
 
     # ------------------------------------------------------------------ start-up
-    def _discovered(self) -> bool:
+    def _waiting_for(self) -> Tuple[str, ...]:
+        """
+        Return what start-up still waits for (empty: discovery is complete).
+
+        Every expected controller node (``mfanftsmc_<joint>``) publishes its command, each
+        controller process's one ``/joint_states`` subscription and every ``wait_for`` node's
+        are matched, and the first reference chunk has arrived.
+        """
+        missing = []
         if self.first_chunk is None:
-            return False
-        # every expected controller node (mfanftsmc_<joint>) subscribes to /joint_states ...
+            missing.append('the first /gait/reference chunk')
+        for j in self.expected:
+            topic = contract.effort_command_topic(j)
+            owners = {i.node_name for i in self.get_publishers_info_by_topic(topic)}
+            if CONTROLLER_NODE_PREFIX + j not in owners:
+                missing.append(f'{CONTROLLER_NODE_PREFIX + j} publishing {topic}')
         subscribers = {info.node_name for info in
                        self.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)}
-        if not all(CONTROLLER_NODE_PREFIX + j in subscribers for j in self.expected):
-            return False
-        if not all(name in subscribers for name in self.wait_for):
-            return False
-        if self.state_pub.get_subscription_count() < len(self.expected) + len(self.wait_for):
-            return False
-        # ... and publishes its command
-        return all(self.count_publishers(contract.effort_command_topic(j)) >= 1
-                   for j in self.expected)
+        controllers = {n for n in subscribers if n.startswith(CONTROLLER_NODE_PREFIX)}
+        if not controllers:
+            missing.append(f'a controller subscription to {contract.JOINT_STATES_TOPIC}')
+        missing += [f'{name} subscribing to {contract.JOINT_STATES_TOPIC}'
+                    for name in self.wait_for if name not in subscribers]
+        if not missing and \
+                self.state_pub.get_subscription_count() < len(controllers) + len(self.wait_for):
+            missing.append(f'the {contract.JOINT_STATES_TOPIC} subscriptions to match')
+        return tuple(missing)
 
     def _start(self) -> None:
         from exo_sim.plant import ExoPlant
@@ -219,22 +284,26 @@ class SimNode(Node):
     # ------------------------------------------------------------------ I/O
     def publish_state(self) -> None:
         """
-        Publish state k on /clock and /joint_states.
+        Publish state k on /joint_states, then /clock (raw CDR).
 
-        The state is the stepper's observation: noise applied.
+        The state is the stepper's observation: noise applied. /joint_states goes first: the
+        controllers wait for it, /clock is for the tools and the recorder.
         """
         obs = self.stepper.observe()
-        self.clock_pub.publish(clock_msg(obs.stamp_ns))
-        self.state_pub.publish(joint_state_msg(obs.stamp_ns, ALL_JOINTS, obs.q, obs.qdot,
-                                               obs.effort))
+        self.state_pub.publish(self._state_codec.encode(obs.stamp_ns, obs.q, obs.qdot,
+                                                        obs.effort))
+        self.clock_pub.publish(encode_clock(obs.stamp_ns))
 
-    def publish_status(self, values: Dict[str, float], warn: bool) -> None:
-        """Publish the realtime counters on /sim/status (WARN when safe torque off)."""
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name='sim_node/realtime',
-                                  message='realtime loop counters', hardware_id='exo_sim')
-        if warn:
-            status.level = DiagnosticStatus.WARN
-            status.message = 'safe torque off on some joints'
+    def warn(self, cause: str, text: str) -> None:
+        """Log a per-message warning, at most once per second per ``cause``."""
+        line = self._throttle.text(cause, text)
+        if line is not None:
+            self.get_logger().warning(line)
+
+    def publish_status(self, values: Dict[str, float], level: int, message: str) -> None:
+        """Publish the realtime counters on /sim/status with a diagnostic level and message."""
+        status = DiagnosticStatus(level=level, name='sim_node/realtime', message=message,
+                                  hardware_id='exo_sim')
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = time_msg(self.k * STEP_NS)
@@ -244,24 +313,39 @@ class SimNode(Node):
         try:
             chunk = msg_to_chunk(msg)
         except ValueError as exc:
-            self.get_logger().warning(f'ignoring a bad /gait/reference message: {exc}')
+            self.warn('bad_reference', f'ignoring a bad /gait/reference message: '
+                                       f'{shorten(str(exc))}')
             return
         with self.lock:
             if self.first_chunk is None and chunk.start_ns == 0:
                 self.first_chunk = chunk
         self._mode.on_reference(chunk)
 
-    def _on_command(self, msg: JointState) -> None:
-        if len(msg.name) != 1 or len(msg.effort) != 1:
-            self.get_logger().warning('ignoring an effort command without exactly one name '
-                                      'and one effort')
+    def _on_command(self, joint: str, data: bytes) -> None:
+        """Take a raw command from ``/<joint>/effort_command``: only for ``joint`` itself."""
+        try:
+            stamp, name, effort = decode_effort_command(data)
+        except ValueError as exc:
+            self.warn(('bad_command', joint), f'{contract.effort_command_topic(joint)}: refusing '
+                                              f'a command: {shorten(str(exc))}')
             return
-        self._mode.on_command(msg.name[0], stamp_ns_of(msg.header.stamp), msg.effort[0])
+        if name != joint:
+            self.warn(('cross_topic', joint), f'{contract.effort_command_topic(joint)}: refusing '
+                                              f'a command for joint {shorten(name)} (a topic '
+                                              'commands only its own joint)')
+            return
+        self._mode.on_command(joint, stamp, effort)
 
     def _watchdog(self) -> None:
         if not self.started:
-            if self._discovered():
+            missing = self._waiting_for()
+            if not missing:
                 self._start()
+            elif time.monotonic() - self._created > self.start_timeout:
+                self.get_logger().error(
+                    f'start-up did not complete within start_timeout={self.start_timeout:g} s; '
+                    f'waiting for: {"; ".join(missing)}: stopping')
+                self.request_exit(EXIT_STALLED)
             return
         self._mode.watchdog()
 
@@ -274,14 +358,14 @@ class SimNode(Node):
         """
         self.get_logger().info(f'run complete: {self.k} steps ({self.k * STEP_NS / 1e9:.3f} s '
                                f'of sim time)')
-        self._mode.on_finish()
+        code = self._mode.on_finish()
         if self.end_linger > 0:
             deadline = time.monotonic() + self.end_linger
             self._linger = self.create_timer(
-                0.02, lambda: time.monotonic() >= deadline and self.request_exit(0),
+                0.02, lambda: time.monotonic() >= deadline and self.request_exit(code),
                 clock=RosClock(clock_type=ClockType.STEADY_TIME))
         else:
-            self.request_exit(0)
+            self.request_exit(code)
 
     def request_exit(self, code: int) -> None:
         """End the process with ``code`` (after the executor's current callback)."""
@@ -323,11 +407,13 @@ class _Lockstep:
         if verdict is Offer.IGNORED:
             return
         if verdict is Offer.WRONG_STEP:
-            self.log.warning(f'{joint}: command for t={stamp / 1e9:.3f} s while waiting for '
-                             f't={self.stepper.stamp_ns / 1e9:.3f} s: ignored')
+            self.node.warn(('wrong_step', joint),
+                           f'{joint}: command for t={stamp / 1e9:.3f} s while waiting for '
+                           f't={self.stepper.stamp_ns / 1e9:.3f} s: ignored')
             return
         if verdict is Offer.NON_FINITE:
-            self.log.warning(f'{joint}: non-finite effort command: zero torque')
+            self.node.warn(('non_finite', joint), f'{joint}: non-finite effort command: zero '
+                                                  'torque')
         self._try_advance()
 
     def _try_advance(self) -> None:
@@ -353,10 +439,10 @@ class _Lockstep:
                 self.log.error(f'lockstep stalled at step {event.step} for {event.waited:.1f} s '
                                f'(missing: {", ".join(event.missing) or "reference"}): '
                                'stopping')
-                self.node.request_exit(1)
+                self.node.request_exit(EXIT_STALLED)
 
-    def on_finish(self) -> None:
-        pass
+    def on_finish(self) -> int:
+        return 0
 
     def status_values(self) -> Dict[str, float]:
         return {}
@@ -369,18 +455,31 @@ class _Lockstep:
 
 
 class _Realtime:
-    """The realtime mode's graph side: a thread on the wall clock at 1 kHz."""
+    """
+    The realtime mode's graph side: state 0 until every joint answers, then a 1 kHz thread.
+
+    The thread owns the schedule (absolute deadlines on ``time.perf_counter``, sleep then spin
+    for the last 0.3 ms); the executor thread delivers the commands into the stepper.
+    """
+
+    #: Sleep until this long before a deadline, then spin (s).
+    SPIN_S = 0.0003
 
     def __init__(self, node: SimNode, stepper: RealtimeStepper):
         self.node = node
         self.stepper = stepper
+        self.log = node.get_logger()
         self._thread: Optional[threading.Thread] = None
         self._stop = threading.Event()
+        self._arming = False
+        self._armed_since: Optional[float] = None
 
     def start(self, plant) -> None:
         self._plant = plant
-        self._thread = threading.Thread(target=self._loop, name='sim_realtime', daemon=True)
-        self._thread.start()
+        self.stepper.arm(plant)
+        self._arming = True
+        self._armed_since = time.monotonic()
+        self.node.publish_state()
 
     def on_reference(self, chunk) -> None:
         pass
@@ -389,11 +488,28 @@ class _Realtime:
         self.stepper.command(joint, stamp, effort)
 
     def watchdog(self) -> None:
-        pass
+        if not self._arming:
+            return
+        if self.stepper.armed():
+            self._arming = False
+            self.log.info('every joint answered state 0: the 1 kHz schedule starts')
+            self._thread = threading.Thread(target=self._loop, name='sim_realtime', daemon=True)
+            self._thread.start()
+        elif time.monotonic() - self._armed_since > self.node.start_timeout:
+            self.log.error(f'no answer to state 0 within start_timeout='
+                           f'{self.node.start_timeout:g} s from: '
+                           f'{", ".join(self.stepper.waiting_for())}: stopping')
+            self._arming = False
+            self.node.request_exit(EXIT_STALLED)
+        else:
+            self.node.publish_state()  # state 0 again, for controllers that missed it
 
     def _loop(self) -> None:
+        for setting in realtime.apply(**self.node.rt):
+            (self.log.info if setting.ok else self.log.warning)(f'realtime: {setting.text}')
         try:
-            self._steps()
+            with realtime.GcPaused():
+                self._steps()
         except Exception:  # noqa: BLE001
             if self.node.context.ok():
                 raise
@@ -401,34 +517,73 @@ class _Realtime:
 
     def _steps(self) -> None:
         st = self.stepper
-        st.start(self._plant, time.perf_counter())
+        spin = self.SPIN_S
+        clock = time.perf_counter
+        st.start(self._plant, clock())
         while not self._stop.is_set() and self.node.context.ok():
             deadline = st.deadline()
-            now = time.perf_counter()
-            if deadline - now > 0.0005:
-                time.sleep(deadline - now - 0.0003)
-            while time.perf_counter() < deadline:
+            now = clock()
+            if deadline - now > spin:
+                time.sleep(deadline - now - spin)
+            while clock() < deadline:
                 pass
-            start = time.perf_counter()
-            self.node.publish_state()
+            start = clock()
             if st.step(start):
-                self._publish_status()
+                self._status_due()
+            self.node.publish_state()
             if st.finished:
                 self.node.finish()
                 return
 
-    def _publish_status(self) -> None:
-        self.node.publish_status(self.stepper.status_values(), self.stepper.safe_torque_off())
-
-    def on_finish(self) -> None:
+    def _status_due(self) -> None:
+        steps, off = self.stepper.window()
+        limit = self.node.max_safe_torque_off
+        if steps and off / steps > limit:
+            worst = sorted(self.stepper.expected,
+                           key=lambda j: -self.stepper.safe_off_steps[j])[:3]
+            self.node.warn('overload', f'realtime overload: safe torque off on {off} of the '
+                                       f'last {steps} steps ({off / steps:.1%} > {limit:.1%}); '
+                                       f'most so far: {", ".join(worst)}')
         self._publish_status()
+
+    def _publish_status(self, verdict=None) -> None:
+        values = self.stepper.status_values()
+        if verdict is not None:
+            level = DiagnosticStatus.OK if verdict.ok else DiagnosticStatus.ERROR
+            message = verdict.text()
+        elif self.stepper.safe_torque_off():
+            level, message = DiagnosticStatus.WARN, 'safe torque off on some joints'
+        else:
+            level, message = DiagnosticStatus.OK, 'realtime loop counters'
+        self.node.publish_status(values, level, message)
+
+    def on_finish(self) -> int:
+        verdict = self.stepper.verdict(self.node.max_safe_torque_off)
+        self._publish_status(verdict)
+        (self.log.info if verdict.ok else self.log.error)(verdict.text())
+        self._write_stats()
+        return 0 if verdict.ok else EXIT_NOT_UNDER_CONTROL
+
+    def _write_stats(self) -> None:
+        path = self.node.stats_file
+        if not path:
+            return
+        try:
+            with open(path, 'w', encoding='utf-8') as stream:
+                json.dump(self.stepper.statistics(), stream, indent=1)
+        except OSError as exc:
+            self.log.error(f'parameter stats_file: cannot write {path}: {exc.strerror}')
 
     def status_values(self) -> Dict[str, float]:
         return self.stepper.status_values()
 
     def summary(self) -> str:
-        return 'realtime counters: ' + ', '.join(
+        line = 'realtime counters: ' + ', '.join(
             f'{k}={v}' for k, v in self.stepper.status_values().items())
+        if self.stepper.started and not self.stepper.finished:
+            # stopped before the end (Ctrl-C): say how it went, without changing the exit code
+            line += '\n' + self.stepper.verdict(self.node.max_safe_torque_off).text()
+        return line
 
     def stop(self) -> None:
         self._stop.set()

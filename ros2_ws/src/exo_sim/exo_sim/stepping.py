@@ -35,7 +35,7 @@ from exo_description.model import ACTUATED_JOINTS
 from exo_graph.contract import STEP_NS
 
 __all__ = ['Observation', 'Offer', 'Advanced', 'SlowStep', 'Stall', 'LockstepStepper',
-           'JitterStats', 'RealtimeStepper']
+           'JitterStats', 'Verdict', 'RealtimeStepper']
 
 
 @dataclass(frozen=True)
@@ -247,30 +247,87 @@ class LockstepStepper(_Stepper):
 # ---------------------------------------------------------------------------- realtime
 class JitterStats:
     """
-    Running statistics of the step-start lateness (us): count, mean, std, max.
+    Running statistics of the step-start lateness (us): count, mean, std, max, percentiles.
 
-    :meth:`figures` gives the ``/sim/status`` entries; more figures (e.g. percentiles) belong
-    here, next to the samples' running sums.
+    The percentiles come from a histogram of 1 us bins up to :attr:`HISTOGRAM_US` (later
+    starts fall into the last bin), so memory stays bounded however long the run is; early
+    starts (negative lateness) count as 0 us. :meth:`figures` gives the ``/sim/status`` entries.
     """
+
+    #: Upper end of the lateness histogram (us); 1 us bins.
+    HISTOGRAM_US = 100_000
 
     def __init__(self) -> None:
         self.count = 0
         self.sum_us = 0.0
         self.sum2_us = 0.0
         self.max_us = 0.0
+        self.bins = [0] * (self.HISTOGRAM_US + 1)
 
     def add(self, jitter_us: float) -> None:
         self.count += 1
         self.sum_us += jitter_us
         self.sum2_us += jitter_us * jitter_us
-        self.max_us = max(self.max_us, jitter_us)
+        if jitter_us > self.max_us:
+            self.max_us = jitter_us
+        i = int(jitter_us) if jitter_us > 0 else 0
+        self.bins[i if i < self.HISTOGRAM_US else self.HISTOGRAM_US] += 1
+
+    def percentile(self, p: float) -> float:
+        """
+        Return a percentile of the lateness (us), ``p`` in (0, 100].
+
+        The upper edge of the 1 us bin that holds it (0.0 before any sample); the maximum when it
+        falls beyond the histogram.
+        """
+        if not 0 < p <= 100:
+            raise ValueError(f'p: expected 0 < p <= 100, got {p!r}')
+        if not self.count:
+            return 0.0
+        rank = math.ceil(p / 100.0 * self.count)
+        seen = 0
+        for i, n in enumerate(self.bins):
+            seen += n
+            if seen >= rank:
+                return float(i + 1) if i < self.HISTOGRAM_US else self.max_us
+        return self.max_us  # pragma: no cover - the bins hold every sample
+
+    def histogram(self) -> Dict[int, int]:
+        """Return the non-empty bins: lower edge (us) -> count."""
+        return {i: n for i, n in enumerate(self.bins) if n}
 
     def figures(self) -> Dict[str, float]:
         n = max(self.count, 1)
         mean = self.sum_us / n
         std = math.sqrt(max(self.sum2_us / n - mean * mean, 0.0))
         return {'jitter_mean_us': round(mean, 1), 'jitter_std_us': round(std, 1),
-                'jitter_max_us': round(self.max_us, 1)}
+                'jitter_max_us': round(self.max_us, 1),
+                'jitter_p50_us': self.percentile(50), 'jitter_p99_us': self.percentile(99)}
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """
+    Whether a realtime run was under control, and the figures that say so.
+
+    ``fresh_command_fraction``: the fraction of steps on which every expected joint had a fresh
+    command; ``worst_joint`` / ``worst_off_fraction``: the joint with the most safe-torque-off
+    steps and their fraction; ``limit``: the largest safe-torque-off fraction per joint that
+    still counts as under control.
+    """
+
+    ok: bool
+    fresh_command_fraction: float
+    worst_joint: str
+    worst_off_fraction: float
+    limit: float
+
+    def text(self) -> str:
+        """Return the one-line verdict the simulator logs at the end of a run."""
+        head = 'under control' if self.ok else 'NOT under control'
+        return (f'realtime verdict: {head}: fresh commands on {self.fresh_command_fraction:.2%} '
+                f'of steps; worst joint {self.worst_joint}: safe torque off on '
+                f'{self.worst_off_fraction:.2%} of steps (limit {self.limit:.2%})')
 
 
 class RealtimeStepper(_Stepper):
@@ -312,10 +369,36 @@ class RealtimeStepper(_Stepper):
         self.jitter = JitterStats()
         #: steps with zero torque because the command was missing, stale or non-finite
         self.safe_off_steps: Dict[str, int] = dict.fromkeys(self.expected, 0)
+        #: steps on which every expected joint had a fresh command
+        self.fresh_steps = 0
+        #: age (steps) of the command applied -> count, over every expected joint's steps;
+        #: a missing command counts under -1
+        self.command_ages: Dict[int, int] = {}
+        self._window_steps = 0
+        self._window_off = 0
         self._t0: Optional[float] = None
         self._prev_start: Optional[float] = None
         self._last_status: Optional[float] = None
         self._lock = threading.Lock()
+
+    def arm(self, plant) -> None:
+        """
+        Take ``plant`` before the schedule starts: state 0 can be observed (and re-published).
+
+        The simulator publishes state 0 until every expected joint has answered it
+        (:meth:`armed`), so that the schedule starts with every controller matched and warm.
+        """
+        self.plant = plant
+
+    def armed(self) -> bool:
+        """Whether every expected joint has sent a command answering state 0."""
+        with self._lock:
+            return all(j in self.latest for j in self.expected)
+
+    def waiting_for(self) -> Tuple[str, ...]:
+        """Return the expected joints that have not answered state 0 yet."""
+        with self._lock:
+            return tuple(j for j in self.expected if j not in self.latest)
 
     def start(self, plant, t0: float) -> None:
         """Start at step 0 with ``plant``; step ``k`` is due at ``t0 + k * dt``."""
@@ -345,20 +428,32 @@ class RealtimeStepper(_Stepper):
         """
         Return step ``k``'s torques in ``joints`` order.
 
-        Safe torque off is counted per expected joint.
+        Safe torque off is counted per expected joint, and the applied commands' ages.
         """
         stamp = self.stamp_ns
         taus = []
+        fresh = True
+        ages = self.command_ages
         with self._lock:
             for j in self.joints:
                 cmd = self.latest.get(j)
+                expected = j in self.safe_off_steps
                 if cmd is None or stamp - cmd[1] > self.command_timeout_ns \
                         or not math.isfinite(cmd[0]):
                     taus.append(0.0)
-                    if j in self.safe_off_steps:
+                    if expected:
                         self.safe_off_steps[j] += 1
+                        fresh = False
                 else:
                     taus.append(cmd[0])
+                if expected:
+                    age = -1 if cmd is None else (stamp - cmd[1]) // self.step_ns
+                    ages[age] = ages.get(age, 0) + 1
+        self._window_steps += 1
+        if fresh:
+            self.fresh_steps += 1
+        else:
+            self._window_off += 1
         return taus
 
     def step(self, start: float) -> bool:
@@ -383,15 +478,62 @@ class RealtimeStepper(_Stepper):
             return True
         return False
 
+    def fresh_command_fraction(self) -> float:
+        """Return the fraction of steps so far with a fresh command for every expected joint."""
+        return self.fresh_steps / self.steps if self.steps else 0.0
+
+    def window(self) -> Tuple[int, int]:
+        """
+        Return the steps and the safe-torque-off steps since the last call, and start anew.
+
+        A safe-torque-off step is one on which at least one expected joint had no fresh command.
+        The simulator calls this with every status (about once per second) to warn about an
+        overload while it lasts.
+        """
+        out = (self._window_steps, self._window_off)
+        self._window_steps = self._window_off = 0
+        return out
+
+    def verdict(self, limit: float) -> Verdict:
+        """
+        Judge the run: under control when no expected joint had safe torque off on more steps.
+
+        Parameters
+        ----------
+        limit : float
+            The largest fraction of safe-torque-off steps per joint that is still under
+            control (e.g. 0.01).
+
+        """
+        n = max(self.steps, 1)
+        worst = max(self.expected, key=lambda j: self.safe_off_steps[j])
+        worst_fraction = self.safe_off_steps[worst] / n
+        return Verdict(ok=bool(self.steps) and worst_fraction <= limit,
+                       fresh_command_fraction=self.fresh_command_fraction(),
+                       worst_joint=worst, worst_off_fraction=worst_fraction, limit=float(limit))
+
     def status_values(self) -> Dict[str, float]:
         """Return the counters published on ``/sim/status`` and logged at exit, in this order."""
         out: Dict[str, float] = {'steps': self.steps, 'overruns': self.overruns,
                                  'late_commands': self.late_commands}
         out.update(self.jitter.figures())
+        out['fresh_command_fraction'] = round(self.fresh_command_fraction(), 6)
         out['sim_time_s'] = self.sim_time_s
         for j in self.expected:
             out[f'safe_torque_off_steps/{j}'] = self.safe_off_steps[j]
         return out
+
+    def statistics(self) -> Dict[str, object]:
+        """
+        Return the counters and the histograms, for a statistics file (JSON-ready).
+
+        ``lateness_us``: step-start lateness, 1 us bin lower edge -> count; ``command_age_steps``:
+        age of the applied command in steps (-1: none received yet) -> count, summed over the
+        expected joints.
+        """
+        return {'counters': self.status_values(),
+                'lateness_us': {str(k): v for k, v in self.jitter.histogram().items()},
+                'command_age_steps': {str(k): v for k, v in sorted(self.command_ages.items())}}
 
     def safe_torque_off(self) -> bool:
         """Whether any expected joint has had a safe-torque-off step."""

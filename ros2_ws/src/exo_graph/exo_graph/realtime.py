@@ -1,0 +1,128 @@
+"""
+Realtime settings of one thread (ROS-free): SCHED_FIFO, CPU affinity, locked memory, no GC.
+
+The realtime mode's 1 kHz threads (the simulator's stepping thread, the controller process's
+executor thread) ask for what a realtime control loop gets on a real device, where the system
+permits it (root, or CAP_SYS_NICE / CAP_IPC_LOCK and RLIMIT_MEMLOCK):
+
+* ``SCHED_FIFO`` at a priority (``os.sched_setscheduler`` on the calling thread; the kernel's
+  realtime throttling, ``/proc/sys/kernel/sched_rt_runtime_us``, still leaves the other tasks
+  5 % of each core);
+* a CPU affinity (the calling thread only: on Linux, pid 0 is the calling thread), so that the
+  simulator and the controllers run on different cores;
+* ``mlockall(MCL_CURRENT | MCL_FUTURE)`` for the process, so that no page fault stalls a step;
+* the garbage collector frozen and disabled while the loop runs (:class:`GcPaused`): the loop
+  allocates few cyclic objects, and a collection pause is milliseconds.
+
+:func:`apply` never raises for what is not permitted: it returns one line per setting, which
+the node logs (info when applied, a warning when not), so that a run on an unprivileged machine
+still runs and says what it lacks.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import gc
+import os
+from typing import List, NamedTuple, Optional, Sequence
+
+__all__ = ['Setting', 'apply', 'GcPaused']
+
+_MCL_CURRENT, _MCL_FUTURE = 1, 2
+
+
+class Setting(NamedTuple):
+    """One realtime setting: whether it was applied, and the line that says so."""
+
+    ok: bool
+    text: str
+
+
+def _fifo(priority: int) -> Setting:
+    try:
+        low, high = os.sched_get_priority_min(os.SCHED_FIFO), os.sched_get_priority_max(
+            os.SCHED_FIFO)
+        if not low <= priority <= high:
+            return Setting(False, f'SCHED_FIFO priority {priority} is outside {low}..{high}: '
+                                  'not applied')
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, AttributeError) as exc:
+        return Setting(False, f'SCHED_FIFO priority {priority} not permitted ({exc}): running '
+                              'with the default scheduler')
+    return Setting(True, f'SCHED_FIFO priority {priority}')
+
+
+def _affinity(cpus: Sequence[int]) -> Setting:
+    try:
+        available = os.sched_getaffinity(0)
+        wanted = {c for c in cpus if c in available}
+        if not wanted:
+            return Setting(False, f'CPU affinity {sorted(cpus)}: none of these CPUs is '
+                                  f'available (have {sorted(available)}): not pinned')
+        os.sched_setaffinity(0, wanted)
+    except (OSError, AttributeError) as exc:
+        return Setting(False, f'CPU affinity {sorted(cpus)} not permitted ({exc}): not pinned')
+    return Setting(True, f'pinned to CPU {",".join(str(c) for c in sorted(wanted))}')
+
+
+def _lock_memory() -> Setting:
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) != 0:
+            err = ctypes.get_errno()
+            return Setting(False, f'mlockall not permitted ({os.strerror(err)}): memory not '
+                                  'locked')
+    except (OSError, AttributeError) as exc:
+        return Setting(False, f'mlockall unavailable ({exc}): memory not locked')
+    return Setting(True, 'memory locked (mlockall)')
+
+
+def apply(*, priority: int = 0, cpus: Optional[Sequence[int]] = None,
+          lock_memory: bool = False) -> List[Setting]:
+    """
+    Apply the realtime settings to the calling thread (and, for memory, the process).
+
+    Parameters
+    ----------
+    priority : int
+        SCHED_FIFO priority (1..99); 0 leaves the scheduler alone.
+    cpus : sequence of int, optional
+        CPUs the calling thread may run on; None or empty leaves the affinity alone.
+    lock_memory : bool
+        Lock the process's memory (``mlockall``).
+
+    Returns
+    -------
+    list of Setting
+        One entry per requested setting, in the order above; nothing is raised.
+
+    """
+    out: List[Setting] = []
+    if priority:
+        out.append(_fifo(int(priority)))
+    if cpus:
+        out.append(_affinity([int(c) for c in cpus]))
+    if lock_memory:
+        out.append(_lock_memory())
+    return out
+
+
+class GcPaused:
+    """
+    Context manager: collect once, then freeze and disable the garbage collector inside.
+
+    On exit the collector is enabled again (if it was) and the frozen objects are released to
+    it. Reference counting still frees every acyclic object at once; only cycles wait.
+    """
+
+    def __enter__(self) -> 'GcPaused':
+        self._was_enabled = gc.isenabled()
+        gc.collect()
+        gc.freeze()
+        gc.disable()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        gc.unfreeze()
+        if self._was_enabled:
+            gc.enable()

@@ -1,0 +1,57 @@
+"""Tests of :mod:`exo_graph.realtime`: each setting reports itself and never raises."""
+
+import gc
+import os
+import threading
+
+from exo_graph import realtime
+
+
+def _in_thread(fn):
+    """Run ``fn`` in a fresh thread (the settings apply to the calling thread only)."""
+    out = {}
+    t = threading.Thread(target=lambda: out.setdefault('r', fn()))
+    t.start()
+    t.join()
+    return out['r']
+
+
+def test_nothing_requested_applies_nothing():
+    assert realtime.apply() == []
+
+
+def test_out_of_range_priority_is_reported_not_raised():
+    (setting,) = _in_thread(lambda: realtime.apply(priority=500))
+    assert not setting.ok and 'outside' in setting.text
+
+
+def test_fifo_and_affinity_apply_to_the_calling_thread_only():
+    cpu = sorted(os.sched_getaffinity(0))[0]
+
+    def inside():
+        settings = realtime.apply(priority=10, cpus=[cpu])
+        return settings, os.sched_getscheduler(0), os.sched_getaffinity(0)
+
+    settings, policy, affinity = _in_thread(inside)
+    assert len(settings) == 2
+    if settings[0].ok:              # permitted here (root): the thread got it
+        assert policy == os.SCHED_FIFO
+        assert settings[0].text == 'SCHED_FIFO priority 10'
+    else:                           # not permitted: said so, and nothing changed
+        assert 'not permitted' in settings[0].text
+    assert settings[1].ok and affinity == {cpu}
+    # this (the test's) thread is untouched
+    assert os.sched_getscheduler(0) == os.SCHED_OTHER
+
+
+def test_affinity_to_missing_cpus_is_reported():
+    (setting,) = _in_thread(lambda: realtime.apply(cpus=[4096]))
+    assert not setting.ok and 'none of these CPUs' in setting.text
+
+
+def test_gc_paused_disables_and_restores():
+    assert gc.isenabled()
+    with realtime.GcPaused():
+        assert not gc.isenabled()
+        assert gc.get_freeze_count() > 0
+    assert gc.isenabled() and gc.get_freeze_count() == 0
