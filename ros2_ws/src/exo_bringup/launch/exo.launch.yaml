@@ -20,6 +20,7 @@ launch:
 - arg: {name: noise_q_std, default: "0.0", description: "std of Gaussian noise on the published actuated joint angles, rad"}
 - arg: {name: noise_qdot_std, default: "0.0", description: "std of Gaussian noise on the published actuated joint velocities, rad/s"}
 - arg: {name: noise_seed, default: "0", description: "seed of the measurement noise generator (integer >= 0)"}
+- arg: {name: stats_file, default: "", description: "realtime: the simulator writes its counters and the lateness / command-age histograms (JSON) here at the end"}
 - arg: {name: wait_for, default: "", description: "comma-separated extra nodes whose /joint_states subscription step 0 waits for (test observers)"}
 
 # The simulator; when recording, step 0 waits until the recorder subscribes (nothing is lost).
@@ -39,6 +40,7 @@ launch:
     - {name: noise_q_std, value: $(var noise_q_std)}
     - {name: noise_qdot_std, value: $(var noise_qdot_std)}
     - {name: noise_seed, value: $(var noise_seed)}
+    - {name: stats_file, value: $(var stats_file)}
     - {name: wait_for, value: $(var wait_for)}
 - node:
     if: $(var record)
@@ -56,6 +58,7 @@ launch:
     - {name: noise_q_std, value: $(var noise_q_std)}
     - {name: noise_qdot_std, value: $(var noise_qdot_std)}
     - {name: noise_seed, value: $(var noise_seed)}
+    - {name: stats_file, value: $(var stats_file)}
     - {name: wait_for, value: "recorder,$(var wait_for)"}
 
 - node:
