@@ -376,8 +376,8 @@ class JointStateCodec:
     Encoder of ``sensor_msgs/msg/JointState`` for a fixed list of joint names.
 
     The encapsulation header and the bytes between the stamp and the position values (frame
-    id, names, counts, padding) are laid out when the codec is made; :meth:`encode` packs the stamp and
-    the doubles with one precompiled ``struct.pack``. The result equals the wire bytes of
+    id, names, counts, padding) are laid out when the codec is made; :meth:`encode` packs the
+    stamp and the doubles with one precompiled ``struct.pack``. The result equals the wire bytes of
     ``exo_sim.messages.joint_state_msg(stamp_ns, names, position, velocity, effort)``
     (with ``frame_id`` = ``JOINT_STATES_FRAME``, the default).
 
