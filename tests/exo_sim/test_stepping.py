@@ -243,7 +243,7 @@ def test_realtime_holds_the_newest_command_per_joint():
     st.command(A, 5 * STEP, 10.0)            # same stamp: the later one wins
     st.step(st.deadline())
     assert tau(plant.steps[-1], A) == 10.0
-    assert st.latest[A] == (10.0, 5 * STEP)
+    assert st.latest[A] == (10.0, 5 * STEP, None)
 
 
 def test_realtime_zeroes_a_command_older_than_command_timeout():
@@ -262,7 +262,7 @@ def test_realtime_zeroes_a_command_older_than_command_timeout():
 
 def test_realtime_missing_and_non_finite_commands_count_per_expected_joint():
     st, plant = realtime(expected=(A, B))
-    st.command(B, 0, math.nan)
+    assert st.command(B, 0, math.nan) == 'non-finite effort nan'    # refused: not held
     st.command('left_hip_aa', 0, 3.0)        # not expected: applied, never counted
     run_on_time(st, 4)
     assert all(tau(t, A) == 0.0 and tau(t, B) == 0.0 for t in plant.steps)
@@ -336,7 +336,8 @@ def test_realtime_status_values_order_and_types():
     st.command(A, 0, 1.0)
     run_on_time(st, 3)
     values = st.status_values()
-    assert list(values) == ['steps', 'overruns', 'late_commands', 'jitter_mean_us',
+    assert list(values) == ['steps', 'overruns', 'late_commands', 'refused_commands',
+                            'jitter_mean_us',
                             'jitter_std_us', 'jitter_max_us', 'jitter_p50_us', 'jitter_p99_us',
                             'fresh_command_fraction', 'sim_time_s',
                             f'safe_torque_off_steps/{A}', f'safe_torque_off_steps/{B}']
@@ -398,3 +399,55 @@ def test_realtime_fresh_fraction_command_ages_window_and_verdict():
 def test_realtime_verdict_of_an_empty_run_is_not_under_control():
     st, _ = realtime()
     assert not st.verdict(0.01).ok
+
+
+def test_realtime_refuses_future_non_finite_and_over_limit_commands():
+    st = RealtimeStepper((A,), command_timeout_ns=20 * STEP, limits={A: 100.0})
+    plant = FakePlant()
+    st.start(plant, 0.0)
+    assert st.command(A, 0, 5.0) is None
+    # a command for the next step is possible (the state is on its way); further is not
+    assert st.command(A, STEP, 6.0) is None
+    why = st.command(A, 1000 * 10 ** 9, 7.0)
+    assert why.startswith('stamped t=1000.000 s, more than one step ahead')
+    assert st.command(A, 0, math.inf).startswith('non-finite')
+    assert st.command(A, 0, -100.5) == 'effort -100.5 N m is beyond the torque limit 100 N m'
+    assert not st.over_limit(A, -100.0)                # exactly the limit is fine
+    assert st.refused == {'future': 1, 'non-finite': 1, 'over limit': 1}
+    assert st.status_values()['refused_commands'] == 3
+    assert st.latest[A][1] == STEP                     # the refused ones held nothing
+    run_on_time(st, 1)
+    assert tau(plant.steps[-1], A) == 6.0
+
+
+def test_realtime_a_held_command_ages_by_receive_time_too():
+    st, plant = realtime(expected=(A,), timeout_ns=20 * STEP, t0=0.0)
+    # stamped for the current step, received at t = 0: fresh by stamp for 20 steps ...
+    st.command(A, 0, 3.0, received=0.0)
+    st.step(0.0)
+    assert tau(plant.steps[-1], A) == 3.0
+    # ... but the wall clock has moved 25 ms on (the schedule fell behind): safe torque off
+    st.step(0.025)
+    assert tau(plant.steps[-1], A) == 0.0 and st.safe_off_steps[A] == 1
+
+
+def test_realtime_blocked_joint_gets_safe_torque_off():
+    st, plant = realtime(expected=(A, B))
+    st.command(A, 0, 1.0)
+    st.command(B, 0, 2.0)
+    st.blocked.add(A)
+    run_on_time(st, 2)
+    assert [tau(t, A) for t in plant.steps] == [0.0, 0.0]
+    assert [tau(t, B) for t in plant.steps] == [2.0, 2.0]
+    assert st.safe_off_steps == {A: 2, B: 0}
+    st.blocked.clear()
+    run_on_time(st, 1)
+    assert tau(plant.steps[-1], A) == 1.0
+
+
+def test_lockstep_refuses_an_over_limit_command_as_zero_torque():
+    st = LockstepStepper((A,), limits={A: 50.0}, total_steps=3)
+    st.start(FakePlant(), 0.0)
+    assert st.offer(A, 0, 50.5) is Offer.OVER_LIMIT
+    assert st.commands[A] == 0.0
+    assert st.offer(A, 0, 50.0) is Offer.ACCEPTED

@@ -23,6 +23,7 @@ from exo_bringup.replay import (_fmt_t, ControllerProcess, efforts_equal, LOOKAH
                                 PROG, Recording, WATCHDOG_PERIOD_S)
 from exo_graph import contract
 from exo_graph import qos as graph_qos
+from exo_graph.runtime import missing_controllers
 from exo_graph.stamps import stamp_ns_of, time_msg
 
 
@@ -81,16 +82,14 @@ class ReplayNode(Node):
         Each joint's node subscribes to the reference and publishes its command; the controller
         process's one /joint_states subscription (on one of its nodes) must be matched too.
         """
-        state_subs = {i.node_name for i in
-                      self.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)
-                      if i.node_name.startswith(contract.CONTROLLER_NODE_PREFIX)}
         ref_subs = {i.node_name for i in
                     self.get_subscriptions_info_by_topic(contract.REFERENCE_TOPIC)}
+        controllers, processes = missing_controllers(self, self.joints)
         missing = [j for j in self.joints
                    if contract.controller_node_name(j) not in ref_subs
                    or self.cmd_subs[j].get_publisher_count() < 1]
-        if not state_subs or (not missing and (
-                self.state_pub.get_subscription_count() < len(state_subs)
+        if controllers or (not missing and (
+                self.state_pub.get_subscription_count() < processes
                 or self.ref_pub.get_subscription_count() < len(self.joints))):
             return list(self.joints)
         return missing

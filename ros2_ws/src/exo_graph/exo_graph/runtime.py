@@ -201,3 +201,51 @@ def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return code
+
+
+def _participant(info) -> bytes:
+    """Return the DDS participant (one per process here) of an endpoint: its GUID prefix."""
+    return bytes(info.endpoint_gid[:12])
+
+
+def missing_controllers(node, joints: Sequence[str]) -> tuple:
+    """
+    Return what the controller layer of ``joints`` still lacks before a state may be published.
+
+    Each joint's controller node (``mfanftsmc_<joint>``) publishes ``/<joint>/effort_command``,
+    and the process that hosts it (told by the DDS participant of that publisher) has a
+    ``/joint_states`` subscription (its one :class:`exo_control.controller_node.StateFanout`
+    subscription, which may be on another of its nodes).
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node whose graph view is asked.
+    joints : sequence of str
+        The joints whose controllers are expected.
+
+    Returns
+    -------
+    tuple
+        ``(missing, processes)``: the list of what is missing (readable phrases, empty when
+        everything is there) and the number of distinct controller processes found.
+
+    """
+    from exo_graph import contract
+    subscribers = {_participant(i) for i in
+                   node.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)}
+    missing: List[str] = []
+    processes = set()
+    for joint in joints:
+        name = contract.controller_node_name(joint)
+        topic = contract.effort_command_topic(joint)
+        owners = [i for i in node.get_publishers_info_by_topic(topic) if i.node_name == name]
+        if not owners:
+            missing.append(f'{name} publishing {topic}')
+            continue
+        process = _participant(owners[0])
+        processes.add(process)
+        if process not in subscribers:
+            missing.append(f'the {contract.JOINT_STATES_TOPIC} subscription of the process of '
+                           f'{name}')
+    return missing, len(processes)

@@ -76,7 +76,7 @@ from exo_graph import qos as graph_qos
 from exo_graph import realtime
 from exo_graph.codecs import decode_effort_command, encode_clock, JointStateCodec
 from exo_graph.contract import STEP_NS, STEPPING_MODES as MODES
-from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes
+from exo_graph.runtime import declare_scenario, missing_controllers, ProcessExit, run_nodes
 from exo_graph.throttle import shorten, Throttle
 from exo_sim.messages import JOINT_STATES_FRAME, time_msg
 from exo_sim.noise import MeasurementNoise
@@ -88,6 +88,15 @@ CONTROLLER_NODE_PREFIX = contract.CONTROLLER_NODE_PREFIX
 EXIT_NOT_UNDER_CONTROL = 3
 #: Exit code of a lockstep stall or a start-up that did not complete.
 EXIT_STALLED = 1
+#: Exit code of a lockstep run stopped because a command topic had a publisher not its owner.
+EXIT_INTRUDER = 4
+#: Wall seconds between two checks of the command topics' publishers.
+OWNERSHIP_PERIOD_S = 0.1
+#: A publisher whose node is still unknown after this (wall s) is an intruder (a DDS endpoint
+#: is discovered before its node's name arrives; a non-ROS DDS writer never gets one).
+IDENTIFY_TIMEOUT_S = 2.0
+#: How the ROS graph names an endpoint whose node is not known (yet).
+_UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
 
 
 def _float_param(node: Node, name: str, default: float, description: str) -> float:
@@ -197,15 +206,21 @@ class SimNode(Node):
                                       seed=self.get_parameter('noise_seed').value)
 
         self.total_steps = int(round(self.duration * 1e9 / STEP_NS)) if self.duration else 0
+        from exo_sim.actuators import load_actuator_config
+        try:
+            drives = load_actuator_config(self.actuator_config)
+        except (OSError, ValueError) as exc:
+            raise ValueError(f'parameter actuator_config: {exc}') from None
+        limits = {j: drives.drive(j).torque_limit for j in ACTUATED_JOINTS}
         # the mode is chosen once: its stepper (exo_sim.stepping) and its graph-side driver
         if self.mode == 'lockstep':
             self._mode = _Lockstep(self, LockstepStepper(
                 self.expected, self.noise, total_steps=self.total_steps,
-                step_timeout=self.step_timeout, stall_limit=self.stall_limit))
+                step_timeout=self.step_timeout, stall_limit=self.stall_limit, limits=limits))
         else:
             self._mode = _Realtime(self, RealtimeStepper(
                 self.expected, self.noise, command_timeout_ns=int(self.command_timeout * 1e9),
-                total_steps=self.total_steps))
+                total_steps=self.total_steps, limits=limits))
         self.stepper = self._mode.stepper
         self.plant = None
         self.first_chunk = None
@@ -228,6 +243,11 @@ class SimNode(Node):
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._created = time.monotonic()
         self._watch = self.create_timer(0.02, self._watchdog, clock=steady)
+        #: joint -> the intruders (full node names) on its command topic, while present
+        self.intruders: Dict[str, Tuple[str, ...]] = {}
+        self._unknown_since: Dict[str, float] = {}
+        self._ownership = self.create_timer(OWNERSHIP_PERIOD_S, self._check_ownership,
+                                            clock=steady)
         self.started = False
         self.get_logger().info(
             f'{self.mode} simulator: expecting commands from {len(self.expected)} joint(s), '
@@ -243,27 +263,22 @@ class SimNode(Node):
         """
         Return what start-up still waits for (empty: discovery is complete).
 
-        Every expected controller node (``mfanftsmc_<joint>``) publishes its command, each
-        controller process's one ``/joint_states`` subscription and every ``wait_for`` node's
-        are matched, and the first reference chunk has arrived.
+        Every expected controller node (``mfanftsmc_<joint>``) publishes its command, the
+        process of each has its ``/joint_states`` subscription
+        (:func:`exo_graph.runtime.missing_controllers`), those and every ``wait_for`` node's
+        subscription are matched, and the first reference chunk has arrived.
         """
         missing = []
         if self.first_chunk is None:
             missing.append('the first /gait/reference chunk')
-        for j in self.expected:
-            topic = contract.effort_command_topic(j)
-            owners = {i.node_name for i in self.get_publishers_info_by_topic(topic)}
-            if CONTROLLER_NODE_PREFIX + j not in owners:
-                missing.append(f'{CONTROLLER_NODE_PREFIX + j} publishing {topic}')
+        controllers, processes = missing_controllers(self, self.expected)
+        missing += controllers
         subscribers = {info.node_name for info in
                        self.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)}
-        controllers = {n for n in subscribers if n.startswith(CONTROLLER_NODE_PREFIX)}
-        if not controllers:
-            missing.append(f'a controller subscription to {contract.JOINT_STATES_TOPIC}')
         missing += [f'{name} subscribing to {contract.JOINT_STATES_TOPIC}'
                     for name in self.wait_for if name not in subscribers]
         if not missing and \
-                self.state_pub.get_subscription_count() < len(controllers) + len(self.wait_for):
+                self.state_pub.get_subscription_count() < processes + len(self.wait_for):
             missing.append(f'the {contract.JOINT_STATES_TOPIC} subscriptions to match')
         return tuple(missing)
 
@@ -334,7 +349,51 @@ class SimNode(Node):
                                               f'a command for joint {shorten(name)} (a topic '
                                               'commands only its own joint)')
             return
-        self._mode.on_command(joint, stamp, effort)
+        self._mode.on_command(joint, stamp, effort, time.perf_counter())
+
+    def _check_ownership(self) -> None:
+        """
+        Find the command topics with a publisher that is not their owner.
+
+        The owner of ``/<joint>/effort_command`` is the node ``/mfanftsmc_<joint>``; the topic
+        must have that one publisher and no other. rclpy's message info carries no publisher
+        GID here, so a command cannot be told apart by its sender: while anyone else publishes
+        on the topic, none of its commands can be trusted (see :meth:`_Realtime.on_intruders`
+        and :meth:`_Lockstep.on_intruders` for what each mode then does).
+        """
+        found: Dict[str, Tuple[str, ...]] = {}
+        now = time.monotonic()
+        for joint in ACTUATED_JOINTS:
+            topic = contract.effort_command_topic(joint)
+            infos = self.get_publishers_info_by_topic(topic)
+            unknown = sum(1 for i in infos if i.node_name == _UNKNOWN_NODE)
+            names = [_full_name(i.node_namespace, i.node_name) for i in infos
+                     if i.node_name != _UNKNOWN_NODE]
+            owner = '/' + CONTROLLER_NODE_PREFIX + joint
+            others = tuple(sorted(n for n in names if n != owner))
+            if names.count(owner) > 1:
+                others += (f'{owner} (a second node of that name)',)
+            if unknown:
+                since = self._unknown_since.setdefault(joint, now)
+                if now - since > IDENTIFY_TIMEOUT_S:
+                    others += (f'{unknown} publisher(s) of no known ROS node',)
+            else:
+                self._unknown_since.pop(joint, None)
+            if others:
+                found[joint] = others
+        if found != self.intruders:
+            for joint in sorted(set(found) | set(self.intruders)):
+                if found.get(joint) == self.intruders.get(joint):
+                    continue
+                topic = contract.effort_command_topic(joint)
+                if joint in found:
+                    self.get_logger().error(
+                        f'{topic}: publisher(s) other than its owner /{CONTROLLER_NODE_PREFIX}'
+                        f'{joint}: {", ".join(shorten(n, 80) for n in found[joint])}')
+                else:
+                    self.get_logger().warning(f'{topic}: only its owner publishes again')
+            self.intruders = found
+            self._mode.on_intruders(found)
 
     def _watchdog(self) -> None:
         if not self.started:
@@ -402,7 +461,24 @@ class _Lockstep:
         if self.stepper.started:
             self._try_advance()
 
-    def on_command(self, joint: str, stamp: int, effort: float) -> None:
+    def on_intruders(self, intruders) -> None:
+        """
+        Stop the run while a command topic has a publisher not its owner (exit 4).
+
+        Lockstep is the deterministic mode: a step waits for one command per joint, and with
+        an intruder on the topic nothing tells which command is the owner's, so the run's
+        result could not be trusted (or reproduced). Stepping on with zero torque would still
+        give a run that differs from the law's. So the run stops, with the intruder's name.
+        """
+        if intruders:
+            what = '; '.join(f'{contract.effort_command_topic(j)}: {", ".join(n)}'
+                             for j, n in sorted(intruders.items()))
+            self.log.error('lockstep run stopped: commands from a node other than the '
+                           "joint's controller cannot be told apart from its own "
+                           f'({shorten(what)})')
+            self.node.request_exit(EXIT_INTRUDER)
+
+    def on_command(self, joint: str, stamp: int, effort: float, received: float) -> None:
         verdict = self.stepper.offer(joint, stamp, effort)
         if verdict is Offer.IGNORED:
             return
@@ -412,8 +488,13 @@ class _Lockstep:
                            f't={self.stepper.stamp_ns / 1e9:.3f} s: ignored')
             return
         if verdict is Offer.NON_FINITE:
-            self.node.warn(('non_finite', joint), f'{joint}: non-finite effort command: zero '
-                                                  'torque')
+            self.node.warn(('non_finite', joint), f'{joint}: refusing a non-finite effort '
+                                                  'command: zero torque for this step')
+        elif verdict is Offer.OVER_LIMIT:
+            self.node.warn(('over_limit', joint),
+                           f'{joint}: refusing an effort command of {effort:g} N m beyond the '
+                           f'torque limit {self.stepper.limits[joint]:g} N m: zero torque for '
+                           'this step')
         self._try_advance()
 
     def _try_advance(self) -> None:
@@ -484,8 +565,20 @@ class _Realtime:
     def on_reference(self, chunk) -> None:
         pass
 
-    def on_command(self, joint: str, stamp: int, effort: float) -> None:
-        self.stepper.command(joint, stamp, effort)
+    def on_command(self, joint: str, stamp: int, effort: float, received: float) -> None:
+        why = self.stepper.command(joint, stamp, effort, received)
+        if why is not None:
+            self.node.warn(('refused', joint, why.split(' ', 1)[0]),
+                           f'{contract.effort_command_topic(joint)}: refusing a command: {why}')
+
+    def on_intruders(self, intruders) -> None:
+        """
+        Safe torque off on every joint whose command topic has an intruder, while it lasts.
+
+        The other joints stay under control (what a device would do); the counters show the
+        joint's safe-torque-off steps.
+        """
+        self.stepper.blocked = set(intruders)
 
     def watchdog(self) -> None:
         if not self._arming:
@@ -589,6 +682,10 @@ class _Realtime:
         self._stop.set()
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=2.0)
+
+
+def _full_name(namespace: str, name: str) -> str:
+    return (namespace.rstrip('/') + '/' + name) if namespace else '/' + name
 
 
 def build_nodes(args, exit_: ProcessExit):

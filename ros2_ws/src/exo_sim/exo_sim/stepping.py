@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import enum
 import math
 import threading
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 from exo_description.model import ACTUATED_JOINTS
 from exo_graph.contract import STEP_NS
@@ -52,8 +52,11 @@ class _Stepper:
     """What both steppers share: the step index, the plant, the noisy observation."""
 
     def __init__(self, expected: Sequence[str], noise=None, *, total_steps: int = 0,
-                 joints: Sequence[str] = ACTUATED_JOINTS, step_ns: int = STEP_NS) -> None:
+                 joints: Sequence[str] = ACTUATED_JOINTS, step_ns: int = STEP_NS,
+                 limits: Optional[Mapping[str, float]] = None) -> None:
         self.expected = tuple(expected)
+        #: joint -> torque limit (N m); a command beyond it is refused (None: no check)
+        self.limits = dict(limits or {})
         self.joints = tuple(joints)
         unknown = [j for j in self.expected if j not in self.joints]
         if unknown or not self.expected:
@@ -72,6 +75,11 @@ class _Stepper:
     def stamp_ns(self) -> int:
         """Sim time of step ``k`` (ns)."""
         return self.k * self.step_ns
+
+    def over_limit(self, joint: str, effort: float) -> bool:
+        """Whether ``effort`` is beyond ``joint``'s torque limit (a finite effort)."""
+        limit = self.limits.get(joint)
+        return limit is not None and abs(effort) > limit
 
     @property
     def sim_time_s(self) -> float:
@@ -93,8 +101,10 @@ class Offer(enum.Enum):
     """What :meth:`LockstepStepper.offer` did with a command."""
 
     ACCEPTED = 'accepted'
-    #: accepted as zero torque: the effort was not finite
+    #: refused, zero torque for the step: the effort was not finite
     NON_FINITE = 'non-finite'
+    #: refused, zero torque for the step: the effort is beyond the drive's torque limit
+    OVER_LIMIT = 'over limit'
     #: ignored: the command is for another step than ``k``
     WRONG_STEP = 'wrong step'
     #: ignored silently: not started yet, or not an expected joint
@@ -159,9 +169,10 @@ class LockstepStepper(_Stepper):
 
     def __init__(self, expected: Sequence[str], noise=None, *, total_steps: int = 0,
                  step_timeout: float = 1.0, stall_limit: float = 10.0,
-                 joints: Sequence[str] = ACTUATED_JOINTS, step_ns: int = STEP_NS) -> None:
+                 joints: Sequence[str] = ACTUATED_JOINTS, step_ns: int = STEP_NS,
+                 limits: Optional[Mapping[str, float]] = None) -> None:
         super().__init__(expected, noise, total_steps=total_steps, joints=joints,
-                         step_ns=step_ns)
+                         step_ns=step_ns, limits=limits)
         self.step_timeout = float(step_timeout)
         self.stall_limit = float(stall_limit)
         self.commands: Dict[str, float] = {}
@@ -190,6 +201,8 @@ class LockstepStepper(_Stepper):
         verdict = Offer.ACCEPTED
         if not math.isfinite(effort):
             effort, verdict = 0.0, Offer.NON_FINITE
+        elif self.over_limit(joint, effort):
+            effort, verdict = 0.0, Offer.OVER_LIMIT
         self.commands[joint] = effort
         return verdict
 
@@ -355,14 +368,21 @@ class RealtimeStepper(_Stepper):
 
     def __init__(self, expected: Sequence[str], noise=None, *, command_timeout_ns: int,
                  total_steps: int = 0, status_period: float = 1.0,
-                 joints: Sequence[str] = ACTUATED_JOINTS, step_ns: int = STEP_NS) -> None:
+                 joints: Sequence[str] = ACTUATED_JOINTS, step_ns: int = STEP_NS,
+                 limits: Optional[Mapping[str, float]] = None) -> None:
         super().__init__(expected, noise, total_steps=total_steps, joints=joints,
-                         step_ns=step_ns)
+                         step_ns=step_ns, limits=limits)
         self.command_timeout_ns = int(command_timeout_ns)
+        #: the same timeout in wall seconds, for the receive-time age
+        self.command_timeout_s = self.command_timeout_ns / 1e9
+        #: joints whose commands are not applied now (an intruder on their topic)
+        self.blocked: set = set()
+        #: refused commands so far, per reason ('future', 'non-finite', 'over limit')
+        self.refused: Dict[str, int] = {'future': 0, 'non-finite': 0, 'over limit': 0}
         self.status_period = float(status_period)
         self.dt = self.step_ns / 1e9
-        #: newest command per joint: (effort, stamp_ns)
-        self.latest: Dict[str, Tuple[float, int]] = {}
+        #: newest command per joint: (effort, stamp_ns, receive time or None)
+        self.latest: Dict[str, Tuple[float, int, Optional[float]]] = {}
         self.steps = 0
         self.overruns = 0
         self.late_commands = 0
@@ -410,23 +430,42 @@ class RealtimeStepper(_Stepper):
         """When step ``k`` is due (same clock as ``t0``)."""
         return self._t0 + self.k * self.dt
 
-    def command(self, joint: str, stamp_ns: int, effort: float) -> None:
+    def command(self, joint: str, stamp_ns: int, effort: float,
+                received: Optional[float] = None) -> Optional[str]:
         """
-        Take a command for ``joint`` answering the state stamped ``stamp_ns``.
+        Take a command for ``joint`` answering the state stamped ``stamp_ns``; None, or why not.
 
-        It is zero-order held until a newer one arrives. Counted late when it answers a state older
-        than the one before the current step.
+        A valid command is zero-order held until a newer one arrives; it is counted late when it
+        answers a state older than the one before the current step. Refused (the reason is
+        returned, nothing is held): a stamp more than one step ahead of the simulator's time (no
+        controller can answer a state not yet published; a far-future stamp would otherwise
+        latch the joint), a non-finite effort, an effort beyond the joint's torque limit.
+        ``received`` (the caller's clock, the one :meth:`step` is given) also ages the command:
+        one held longer than ``command_timeout`` of wall time gives safe torque off, whatever
+        its stamp says.
         """
         with self._lock:
+            if stamp_ns > self.stamp_ns + self.step_ns:
+                self.refused['future'] += 1
+                return (f'stamped t={stamp_ns / 1e9:.3f} s, more than one step ahead of the '
+                        f'simulator (t={self.stamp_ns / 1e9:.3f} s)')
+            if not math.isfinite(effort):
+                self.refused['non-finite'] += 1
+                return f'non-finite effort {effort!r}'
+            if self.over_limit(joint, effort):
+                self.refused['over limit'] += 1
+                return (f'effort {effort:g} N m is beyond the torque limit '
+                        f'{self.limits[joint]:g} N m')
             if self.started and stamp_ns < self.stamp_ns - self.step_ns:
                 self.late_commands += 1
             prev = self.latest.get(joint)
             if prev is None or stamp_ns >= prev[1]:
-                self.latest[joint] = (effort, stamp_ns)
+                self.latest[joint] = (effort, stamp_ns, received)
+        return None
 
-    def torques(self) -> List[float]:
+    def torques(self, now: Optional[float] = None) -> List[float]:
         """
-        Return step ``k``'s torques in ``joints`` order.
+        Return step ``k``'s torques in ``joints`` order (``now``: for the receive-time age).
 
         Safe torque off is counted per expected joint, and the applied commands' ages.
         """
@@ -434,12 +473,15 @@ class RealtimeStepper(_Stepper):
         taus = []
         fresh = True
         ages = self.command_ages
+        timeout_s = self.command_timeout_s
+        blocked = self.blocked
         with self._lock:
             for j in self.joints:
                 cmd = self.latest.get(j)
                 expected = j in self.safe_off_steps
-                if cmd is None or stamp - cmd[1] > self.command_timeout_ns \
-                        or not math.isfinite(cmd[0]):
+                if cmd is None or stamp - cmd[1] > self.command_timeout_ns or j in blocked \
+                        or (now is not None and cmd[2] is not None
+                            and now - cmd[2] > timeout_s):
                     taus.append(0.0)
                     if expected:
                         self.safe_off_steps[j] += 1
@@ -468,7 +510,7 @@ class RealtimeStepper(_Stepper):
         if self._prev_start is not None and start - self._prev_start > 2 * self.dt:
             self.overruns += 1
         self._prev_start = start
-        self.plant.step(self.torques())
+        self.plant.step(self.torques(start))
         self.k += 1
         self.steps += 1
         if self.total_steps and self.k >= self.total_steps:
@@ -515,7 +557,8 @@ class RealtimeStepper(_Stepper):
     def status_values(self) -> Dict[str, float]:
         """Return the counters published on ``/sim/status`` and logged at exit, in this order."""
         out: Dict[str, float] = {'steps': self.steps, 'overruns': self.overruns,
-                                 'late_commands': self.late_commands}
+                                 'late_commands': self.late_commands,
+                                 'refused_commands': sum(self.refused.values())}
         out.update(self.jitter.figures())
         out['fresh_command_fraction'] = round(self.fresh_command_fraction(), 6)
         out['sim_time_s'] = self.sim_time_s
