@@ -32,3 +32,13 @@ def ros_domain_id(monkeypatch):
     domain = next_domain_id()
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     return domain
+
+
+@pytest.fixture(scope='module')
+def module_ros_domain_id():
+    """A ROS domain of its own for a module's tests that share one running graph."""
+    domain = next_domain_id()
+    patch = pytest.MonkeyPatch()
+    patch.setenv('ROS_DOMAIN_ID', str(domain))
+    yield domain
+    patch.undo()

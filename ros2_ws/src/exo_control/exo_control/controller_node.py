@@ -286,7 +286,7 @@ class StateFanout:
             return
         refusal = self.gate.check(msg.stamp_ns, msg.name, msg.position, msg.velocity)
         if refusal is not None:
-            self._refuse(refusal.kind, shorten(refusal.reason, 300))
+            self._refuse(refusal.cause, shorten(refusal.reason, 300))
             return
         self._last_data = data
         self.samples += 1

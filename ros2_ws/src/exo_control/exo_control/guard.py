@@ -204,11 +204,15 @@ class Refusal(NamedTuple):
         ``'stamp'`` (not the expected next stamp) or ``'value'`` (physically impossible).
     reason : str
         The text the node logs.
+    cause : str
+        What exactly was wrong (e.g. ``'backward'``, ``'left_knee_fe q'``): the node throttles
+        its log lines per cause.
 
     """
 
     kind: str
     reason: str
+    cause: str = ""
 
 
 class StateGate:
@@ -277,31 +281,31 @@ class StateGate:
             ``position`` and ``velocity``, in ``names`` order.
 
         """
-        reason = self._values(names, position, velocity)
-        if reason is not None:
+        found = self._values(names, position, velocity)
+        if found is not None:
             self.refused['value'] += 1
-            return Refusal('value', reason)
-        reason = self._stamp(stamp_ns)
-        if reason is not None:
+            return Refusal('value', found[1], found[0])
+        found = self._stamp(stamp_ns)
+        if found is not None:
             self.refused['stamp'] += 1
-            return Refusal('stamp', reason)
+            return Refusal('stamp', found[1], found[0])
         self.last_ns = stamp_ns
         self._chain = None
         return None
 
-    def _stamp(self, stamp: int) -> Optional[str]:
+    def _stamp(self, stamp: int) -> Optional[Tuple[str, str]]:
         last = self.last_ns
         if last is None:
-            return None if stamp >= 0 else f'negative stamp t={stamp / 1e9:.3f} s'
+            return None if stamp >= 0 else ('negative', f'negative stamp t={stamp / 1e9:.3f} s')
         if stamp == last:
-            return f'duplicate stamp t={stamp / 1e9:.3f} s'
+            return 'duplicate', f'duplicate stamp t={stamp / 1e9:.3f} s'
         if stamp < last:
-            return f'stamp t={stamp / 1e9:.3f} s goes back from t={last / 1e9:.3f} s'
+            return 'backward', f'stamp t={stamp / 1e9:.3f} s goes back from t={last / 1e9:.3f} s'
         if stamp - last <= self.max_skip_ns:
             return None
         if self.lockstep:
-            return (f'stamp t={stamp / 1e9:.3f} s is not the next step '
-                    f't={(last + self.step_ns) / 1e9:.3f} s')
+            return 'ahead', (f'stamp t={stamp / 1e9:.3f} s is not the next step '
+                             f't={(last + self.step_ns) / 1e9:.3f} s')
         chain = self._chain
         if chain is not None and 0 < stamp - chain[0] <= self.max_skip_ns:
             chain = (stamp, chain[1] + 1)
@@ -310,26 +314,31 @@ class StateGate:
         self._chain = chain
         if chain[1] >= self.resync_samples:
             return None  # a real stream after a gap: check() accepts it
-        return (f'stamp t={stamp / 1e9:.3f} s jumps {(stamp - last) / 1e9:.3f} s ahead of '
-                f't={last / 1e9:.3f} s (more than {self.max_skip_ns / 1e9:g} s)')
+        return 'ahead', (f'stamp t={stamp / 1e9:.3f} s jumps {(stamp - last) / 1e9:.3f} s ahead '
+                         f'of t={last / 1e9:.3f} s (more than {self.max_skip_ns / 1e9:g} s)')
 
-    def _values(self, names, position, velocity) -> Optional[str]:
+    def _values(self, names, position, velocity) -> Optional[Tuple[str, str]]:
         index = self._index.get(names)
         if index is None:
             index = {}
             for joint in self.bounds:
                 if joint not in names:
-                    return f'no joint {joint}'
+                    return f'{joint} missing', f'no joint {joint}'
                 index[joint] = names.index(joint)
             self._index = {names: index}
         for joint, i in index.items():
             if i >= len(position) or i >= len(velocity):
-                return f'no position or velocity for {joint}'
+                return f'{joint} missing', f'no position or velocity for {joint}'
             q, qdot = position[i], velocity[i]
             b = self.bounds[joint]
             if not (b.lower <= q <= b.upper):  # also NaN
-                return (f'{joint}: q = {q!r} rad is impossible (range {b.lower:.3f}..'
-                        f'{b.upper:.3f} rad with margin)')
+                return f'{joint} q {_finite(q)}', (f'{joint}: q = {q!r} rad is impossible (range '
+                                      f'{b.lower:.3f}..{b.upper:.3f} rad with margin)')
             if not (-b.speed <= qdot <= b.speed):
-                return f'{joint}: qdot = {qdot!r} rad/s is beyond the plausible {b.speed:g} rad/s'
+                return f'{joint} qdot {_finite(qdot)}', (f'{joint}: qdot = {qdot!r} rad/s is beyond the '
+                                         f'plausible {b.speed:g} rad/s')
         return None
+
+
+def _finite(value: float) -> str:
+    return 'finite' if math.isfinite(value) else 'non-finite'

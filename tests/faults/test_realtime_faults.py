@@ -1,0 +1,70 @@
+"""Fault injection in realtime mode: a controller process stopped and continued.
+
+SIGSTOP makes the controller process as slow as it can be. The simulator keeps its 1 kHz
+schedule, gives the stopped joints safe torque off, warns (throttled) about the overload while
+it lasts, and, at the end of the run, says that the run was not under control and exits 3.
+After SIGCONT the controllers take up the newest state (best effort, keep last 1: no backlog)
+and command again.
+"""
+
+import re
+import signal
+
+import pytest
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from graph import Observer, ros2_run
+
+from exo_graph import contract
+from exo_graph import qos as graph_qos
+
+pytestmark = pytest.mark.integration
+
+LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                    reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def _stamp(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def test_stopped_controller_is_an_overload_and_the_run_exits_3(ros_domain_id):
+    obs = Observer(ros_domain_id)
+    knee = contract.effort_command_topic('left_knee_fe')
+    obs.record(knee, JointState, LATEST)
+    obs.record(contract.JOINT_STATES_TOPIC, JointState, graph_qos.JOINT_STATES_REALTIME_QOS)
+    procs = [
+        ros2_run('sim', 'exo_sim', 'sim_node', '--ros-args', '-p', 'mode:=realtime',
+                 '-p', 'duration:=6.0'),
+        ros2_run('gait', 'exo_gait', 'gait_node'),
+        ros2_run('controllers', 'exo_control', 'mfanftsmc_node', '--ros-args',
+                 '-p', 'mode:=realtime', '-p', 'controller:=mfc'),
+    ]
+    sim, gait, ctl = procs
+    try:
+        sim.wait_for_line(r'the 1 kHz schedule starts')
+        obs.wait_until(lambda: obs.get(knee), what='a first knee command')
+        ctl.signal(signal.SIGSTOP)
+        sim.wait_for_line(r'realtime overload: safe torque off on \d+ of the last \d+ steps')
+        stopped_at = _stamp(obs.get(contract.JOINT_STATES_TOPIC)[-1])
+        ctl.signal(signal.SIGCONT)
+        # the controllers answer a state newer than the stop: no backlog to work through
+        obs.wait_until(lambda: _stamp(obs.get(knee)[-1]) > stopped_at + 100_000_000,
+                       what='knee commands after SIGCONT')
+        code = sim.wait(timeout=120)
+        codes = {p.name: p.stop() for p in (ctl, gait)}
+    finally:
+        for p in procs:
+            p.kill_group()
+        obs.close()
+    assert code == 3, sim.output[-3000:]
+    assert codes == {'controllers': 0, 'gait': 0}
+    assert re.search(r'\[ERROR\].*realtime verdict: NOT under control: fresh commands on '
+                     r'\d+\.\d\d% of steps; worst joint \w+: safe torque off on', sim.output)
+    assert re.search(r'realtime counters: steps=6000, .*jitter_p50_us=[\d.]+, '
+                     r'jitter_p99_us=[\d.]+, fresh_command_fraction=0\.\d+', sim.output)
+    # the overload warning is throttled: at most one line per second of the 6 s run
+    assert 1 <= sim.output.count('realtime overload') <= 7
+    for p in procs:
+        p.assert_no_traceback()
