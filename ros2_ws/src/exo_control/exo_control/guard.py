@@ -212,7 +212,7 @@ class Refusal(NamedTuple):
 
     kind: str
     reason: str
-    cause: str = ""
+    cause: str = ''
 
 
 class StateGate:
@@ -332,11 +332,13 @@ class StateGate:
             q, qdot = position[i], velocity[i]
             b = self.bounds[joint]
             if not (b.lower <= q <= b.upper):  # also NaN
-                return f'{joint} q {_finite(q)}', (f'{joint}: q = {q!r} rad is impossible (range '
-                                      f'{b.lower:.3f}..{b.upper:.3f} rad with margin)')
+                return (f'{joint} q {_finite(q)}',
+                        f'{joint}: q = {q!r} rad is impossible (range {b.lower:.3f}..'
+                        f'{b.upper:.3f} rad with margin)')
             if not (-b.speed <= qdot <= b.speed):
-                return f'{joint} qdot {_finite(qdot)}', (f'{joint}: qdot = {qdot!r} rad/s is beyond the '
-                                         f'plausible {b.speed:g} rad/s')
+                return (f'{joint} qdot {_finite(qdot)}',
+                        f'{joint}: qdot = {qdot!r} rad/s is beyond the plausible {b.speed:g} '
+                        'rad/s')
         return None
 
 
