@@ -4,6 +4,8 @@ import gc
 import os
 import threading
 
+import pytest
+
 from exo_graph import realtime
 
 
@@ -36,7 +38,7 @@ def test_fifo_and_affinity_apply_to_the_calling_thread_only():
     assert len(settings) == 2
     if settings[0].ok:              # permitted here (root): the thread got it
         assert policy == os.SCHED_FIFO
-        assert settings[0].text == 'SCHED_FIFO priority 10'
+        assert settings[0].text == 'SCHED_FIFO priority 10 (the thread)'
     else:                           # not permitted: said so, and nothing changed
         assert 'not permitted' in settings[0].text
     assert settings[1].ok and affinity == {cpu}
@@ -55,3 +57,42 @@ def test_gc_paused_disables_and_restores():
         assert not gc.isenabled()
         assert gc.get_freeze_count() > 0
     assert gc.isenabled() and gc.get_freeze_count() == 0
+
+
+def test_switch_interval_is_set_and_reported():
+    import sys
+    before = sys.getswitchinterval()
+    try:
+        (setting,) = realtime.apply(switch_interval=0.0002)
+        assert setting.ok and setting.text == 'interpreter switch interval 200 us'
+        assert sys.getswitchinterval() == pytest.approx(0.0002)
+    finally:
+        sys.setswitchinterval(before)
+
+
+def test_whole_process_reaches_every_thread():
+    import threading as th
+    cpu = sorted(os.sched_getaffinity(0))[0]
+    ready, done = th.Event(), th.Event()
+    seen = {}
+
+    def other():
+        ready.set()
+        done.wait(10)
+        seen['affinity'] = os.sched_getaffinity(0)
+    t = th.Thread(target=other)
+    t.start()
+    ready.wait(10)
+    before = os.sched_getaffinity(0)
+    try:
+        (setting,) = realtime.apply(cpus=[cpu], whole_process=True)
+        assert setting.ok and 'every thread of the process' in setting.text
+        done.set()
+        t.join()
+        assert seen['affinity'] == {cpu}
+    finally:
+        for tid in os.listdir('/proc/self/task'):
+            try:
+                os.sched_setaffinity(int(tid), before)
+            except ProcessLookupError:
+                pass

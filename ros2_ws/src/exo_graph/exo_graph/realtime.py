@@ -10,6 +10,10 @@ permits it (root, or CAP_SYS_NICE / CAP_IPC_LOCK and RLIMIT_MEMLOCK):
   5 % of each core);
 * a CPU affinity (the calling thread only: on Linux, pid 0 is the calling thread), so that the
   simulator and the controllers run on different cores;
+* with ``whole_process``, both for every thread the process already has (rclpy's and Fast DDS's
+  threads, which deliver the messages) and so for the threads they start;
+* a short interpreter switch interval (``sys.setswitchinterval``): a thread waiting for the GIL
+  asks for it after this long (default 5 ms, as long as five steps);
 * ``mlockall(MCL_CURRENT | MCL_FUTURE)`` for the process, so that no page fault stalls a step;
 * the garbage collector frozen and disabled while the loop runs (:class:`GcPaused`): the loop
   allocates few cyclic objects, and a collection pause is milliseconds.
@@ -24,6 +28,7 @@ from __future__ import annotations
 import ctypes
 import gc
 import os
+import sys
 from typing import List, NamedTuple, Optional, Sequence
 
 __all__ = ['Setting', 'apply', 'GcPaused']
@@ -38,31 +43,53 @@ class Setting(NamedTuple):
     text: str
 
 
-def _fifo(priority: int) -> Setting:
+def _threads(whole_process: bool) -> List[int]:
+    if not whole_process:
+        return [0]
+    try:
+        return [int(t) for t in os.listdir('/proc/self/task')]
+    except OSError:
+        return [0]
+
+
+def _who(whole_process: bool) -> str:
+    return 'every thread of the process' if whole_process else 'the thread'
+
+
+def _fifo(priority: int, whole_process: bool) -> Setting:
     try:
         low, high = os.sched_get_priority_min(os.SCHED_FIFO), os.sched_get_priority_max(
             os.SCHED_FIFO)
         if not low <= priority <= high:
             return Setting(False, f'SCHED_FIFO priority {priority} is outside {low}..{high}: '
                                   'not applied')
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        for tid in _threads(whole_process):
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+            except ProcessLookupError:
+                pass  # the thread ended meanwhile
     except (OSError, AttributeError) as exc:
         return Setting(False, f'SCHED_FIFO priority {priority} not permitted ({exc}): running '
                               'with the default scheduler')
-    return Setting(True, f'SCHED_FIFO priority {priority}')
+    return Setting(True, f'SCHED_FIFO priority {priority} ({_who(whole_process)})')
 
 
-def _affinity(cpus: Sequence[int]) -> Setting:
+def _affinity(cpus: Sequence[int], whole_process: bool) -> Setting:
     try:
         available = os.sched_getaffinity(0)
         wanted = {c for c in cpus if c in available}
         if not wanted:
             return Setting(False, f'CPU affinity {sorted(cpus)}: none of these CPUs is '
                                   f'available (have {sorted(available)}): not pinned')
-        os.sched_setaffinity(0, wanted)
+        for tid in _threads(whole_process):
+            try:
+                os.sched_setaffinity(tid, wanted)
+            except ProcessLookupError:
+                pass
     except (OSError, AttributeError) as exc:
         return Setting(False, f'CPU affinity {sorted(cpus)} not permitted ({exc}): not pinned')
-    return Setting(True, f'pinned to CPU {",".join(str(c) for c in sorted(wanted))}')
+    return Setting(True, f'pinned to CPU {",".join(str(c) for c in sorted(wanted))} '
+                         f'({_who(whole_process)})')
 
 
 def _lock_memory() -> Setting:
@@ -78,7 +105,8 @@ def _lock_memory() -> Setting:
 
 
 def apply(*, priority: int = 0, cpus: Optional[Sequence[int]] = None,
-          lock_memory: bool = False) -> List[Setting]:
+          lock_memory: bool = False, whole_process: bool = False,
+          switch_interval: Optional[float] = None) -> List[Setting]:
     """
     Apply the realtime settings to the calling thread (and, for memory, the process).
 
@@ -90,6 +118,11 @@ def apply(*, priority: int = 0, cpus: Optional[Sequence[int]] = None,
         CPUs the calling thread may run on; None or empty leaves the affinity alone.
     lock_memory : bool
         Lock the process's memory (``mlockall``).
+    whole_process : bool
+        Apply the priority and the affinity to every thread the process has now, not only the
+        calling one (threads started later inherit them from the thread that starts them).
+    switch_interval : float, optional
+        The interpreter's thread switch interval (s); None leaves it alone.
 
     Returns
     -------
@@ -99,11 +132,14 @@ def apply(*, priority: int = 0, cpus: Optional[Sequence[int]] = None,
     """
     out: List[Setting] = []
     if priority:
-        out.append(_fifo(int(priority)))
+        out.append(_fifo(int(priority), whole_process))
     if cpus:
-        out.append(_affinity([int(c) for c in cpus]))
+        out.append(_affinity([int(c) for c in cpus], whole_process))
     if lock_memory:
         out.append(_lock_memory())
+    if switch_interval is not None:
+        sys.setswitchinterval(switch_interval)
+        out.append(Setting(True, f'interpreter switch interval {switch_interval * 1e6:g} us'))
     return out
 
 

@@ -545,6 +545,9 @@ class _Realtime:
 
     #: Sleep until this long before a deadline, then spin (s).
     SPIN_S = 0.0003
+    #: The interpreter's switch interval in realtime mode (s): how long the stepping thread may
+    #: wait for the GIL held by the executor thread.
+    SWITCH_INTERVAL_S = 0.0001
 
     def __init__(self, node: SimNode, stepper: RealtimeStepper):
         self.node = node
@@ -586,6 +589,14 @@ class _Realtime:
         if self.stepper.armed():
             self._arming = False
             self.log.info('every joint answered state 0: the 1 kHz schedule starts')
+            # the whole process (the executor and the DDS threads that deliver the commands)
+            # just below the stepping thread, and a GIL hand-over within 0.1 ms, not 5
+            rt = self.node.rt
+            for setting in realtime.apply(priority=max(rt['priority'] - 5, 1) if rt['priority']
+                                          else 0, cpus=rt['cpus'],
+                                          lock_memory=rt['lock_memory'], whole_process=True,
+                                          switch_interval=self.SWITCH_INTERVAL_S):
+                (self.log.info if setting.ok else self.log.warning)(f'realtime: {setting.text}')
             self._thread = threading.Thread(target=self._loop, name='sim_realtime', daemon=True)
             self._thread.start()
         elif time.monotonic() - self._armed_since > self.node.start_timeout:
@@ -598,7 +609,7 @@ class _Realtime:
             self.node.publish_state()  # state 0 again, for controllers that missed it
 
     def _loop(self) -> None:
-        for setting in realtime.apply(**self.node.rt):
+        for setting in realtime.apply(priority=self.node.rt['priority']):
             (self.log.info if setting.ok else self.log.warning)(f'realtime: {setting.text}')
         try:
             with realtime.GcPaused():
