@@ -1,7 +1,10 @@
 """The launch core driven from Python: LaunchService.run() -> exit code, events, scopes."""
 
 import io
+import signal
 import sys
+
+import pytest
 
 from ros2_lite.launch import DeclareLaunchArgument
 from ros2_lite.launch import ExecuteProcess
@@ -14,6 +17,7 @@ from ros2_lite.launch import OpaqueFunction
 from ros2_lite.launch import RegisterEventHandler
 from ros2_lite.launch import SetLaunchConfiguration
 from ros2_lite.launch import Shutdown
+from ros2_lite.launch.events import exit_code_of
 from ros2_lite.launch.events import OnProcessExit
 from ros2_lite.launch.events import OnProcessIO
 from ros2_lite.launch.events import OnProcessStart
@@ -88,6 +92,114 @@ def test_on_exit_callback_gets_the_exit_code():
                                on_exit=lambda event, context: codes.append(event.returncode)))
     assert launch.run() == 1
     assert codes == [7]
+
+
+# A process that prints ``ready`` and runs until SIGINT; then prints ``got sigint`` and exits
+# with the code given (0 by default).
+SLEEPER = ('import sys, threading\ntry:\n    sys.stdout.write("ready\\n")\n'
+           '    sys.stdout.flush()\n    threading.Event().wait()\nexcept KeyboardInterrupt:\n'
+           '    print("got sigint", flush=True)\n    raise SystemExit({code})')
+
+
+def sleeper(name, code=0, **kwargs):
+    return python(name, SLEEPER.format(code=code), **kwargs)
+
+
+def when_ready(processes, *entities):
+    """Visit ``entities`` once every process printed ``ready`` (events, not sleeps)."""
+    processes = processes if isinstance(processes, list) else [processes]
+    waiting = set(processes)
+
+    def on_output(event):
+        if b'ready' in event.text and event.action in waiting:
+            waiting.discard(event.action)
+            if not waiting:
+                return list(entities)
+    return GroupAction([RegisterEventHandler(OnProcessIO(target_action=p, on_stdout=on_output))
+                        for p in processes])
+
+
+def test_a_required_process_exiting_3_gives_3_and_the_others_get_sigint():
+    first, second = sleeper('first'), sleeper('second')
+    required = python('required', 'raise SystemExit(3)', on_exit=[Shutdown()])
+    launch, screen = service(first, second, when_ready([first, second], required))
+    assert launch.run() == 3
+    text = screen.getvalue()
+    assert ('[ERROR] [launch]: process[required-3] was required (on_exit: shutdown) and exited '
+            'with code 3: shutting down launched system') in text
+    for name in ('first-1', 'second-2'):
+        assert f"sending signal 'SIGINT' to process[{name}]" in text
+        assert f'[{name}] got sigint' in text
+    assert text.count('process has finished cleanly') == 2
+    assert text.splitlines()[-1] == ('[ERROR] [launch]: exit code 3: required '
+                                     'process[required-3] exited with code 3')
+
+
+@pytest.mark.parametrize('sig', [signal.SIGKILL, signal.SIGTERM])
+def test_a_required_process_killed_by_a_signal_gives_128_plus_the_signal(sig):
+    other = sleeper('other')
+    victim = python('victim', f'import os; os.kill(os.getpid(), {int(sig)})',
+                    on_exit=[Shutdown()])
+    launch, screen = service(other, when_ready(other, victim))
+    assert launch.run() == 128 + sig
+    text = screen.getvalue()
+    assert f'exited with code -{int(sig)} (killed by {sig.name}): shutting down' in text
+    assert '[other-1] got sigint' in text
+
+
+def test_a_non_required_process_exiting_3_lets_the_launch_continue():
+    """The launch goes on (a later process starts, the sleeper is not signalled) and exits 1."""
+    other = sleeper('other')
+    bad = python('bad', 'raise SystemExit(3)')
+    later = python('later', 'print("started after the failure")', on_exit=[Shutdown()])
+    launch, screen = service(other, when_ready(other, bad), RegisterEventHandler(
+        OnProcessExit(target_action=bad, on_exit=[later])))
+    assert launch.run() == 1
+    text = screen.getvalue()
+    died = text.index('[ERROR] [bad-2]: process has died')
+    started = text.index('[later-3] started after the failure')
+    stopped = text.index("sending signal 'SIGINT' to process[other-1]")
+    assert died < started < stopped
+    assert 'process[later-3] was required (on_exit: shutdown) and exited cleanly' in text
+    assert 'process[bad-2] was required' not in text
+    assert '[other-1] got sigint' in text
+
+
+def test_a_required_process_exiting_0_shuts_down_with_0():
+    other = sleeper('other')
+    done = python('done', 'print("run complete")', on_exit=[Shutdown()])
+    launch, screen = service(other, when_ready(other, done))
+    assert launch.run() == 0
+    text = screen.getvalue()
+    assert ('[INFO] [launch]: process[done-2] was required (on_exit: shutdown) and exited '
+            'cleanly: shutting down launched system') in text
+    assert '[other-1] got sigint' in text and '[ERROR]' not in text
+
+
+def test_the_first_required_process_exiting_non_zero_sets_the_code():
+    """A second required process failing while the launch shuts down does not change it."""
+    stubborn = sleeper('stubborn', code=5, on_exit=[Shutdown()])
+    first = python('first', 'raise SystemExit(4)', on_exit=[Shutdown()])
+    launch, screen = service(stubborn, when_ready(stubborn, first))
+    assert launch.run() == 4
+    text = screen.getvalue()
+    assert 'process[stubborn-1] was required (on_exit: shutdown) and exited with code 5' in text
+    assert text.splitlines()[-1] == ('[ERROR] [launch]: exit code 4: required '
+                                     'process[first-2] exited with code 4')
+
+
+def test_a_required_process_that_cannot_start_gives_127_and_ends_the_launch():
+    other = sleeper('other')
+    ghost = ExecuteProcess(cmd=['/no/such/program'], name='ghost', on_exit=[Shutdown()])
+    launch, screen = service(other, when_ready(other, ghost))
+    assert launch.run() == 127
+    text = screen.getvalue()
+    assert '[ERROR] [ghost-2]: failed to start process' in text
+    assert '[other-1] got sigint' in text
+
+
+def test_exit_code_of_follows_the_shell():
+    assert [exit_code_of(c) for c in (0, 2, 255, -2, -9, -15)] == [0, 2, 255, 130, 137, 143]
 
 
 def test_shutdown_when_a_process_prints_ready():

@@ -57,21 +57,27 @@ def test_a_child_ignoring_sigint_gets_sigterm_then_sigkill(ros2, ros_domain_id, 
     assert 'Traceback' not in out
 
 
-@pytest.mark.parametrize('code, expected', [(0, 0), (3, 1)])
-def test_on_exit_shutdown_ends_the_launch(ros2, ros_domain_id, log_dir, tmp_path, start_process,
-                                          code, expected):
+@pytest.mark.parametrize('code', [0, 3])
+def test_on_exit_shutdown_ends_the_launch_with_the_required_process_code(
+        ros2, ros_domain_id, log_dir, tmp_path, start_process, code):
     ready = tmp_path / 'a.ready'
     launch = start_process(launch_cmd(ros2, ros2.data / 'on_exit.launch.yaml',
                                       f'ready_file:={ready}', f'code:={code}'))
-    assert launch.wait() == expected, launch.output
+    assert launch.wait() == code, launch.output
     out = launch.output
     assert f'[quitter-2] quitting with {code}' in out
-    assert 'process[quitter-2] exited with on_exit: shutdown' in out
+    how = 'exited cleanly' if code == 0 else f'exited with code {code}'
+    assert (f'process[quitter-2] was required (on_exit: shutdown) and {how}: shutting down '
+            'launched system') in out
     assert "sending signal 'SIGINT' to process[a-1]" in out
     assert '[a-1] got sigint' in out and '[INFO] [a-1]: process has finished cleanly' in out
     if code:
         assert '[ERROR] [quitter-2]: process has died [pid' in out
         assert f'exit code {code},' in out
+        assert out.splitlines()[-1] == (f'[ERROR] [launch]: exit code {code}: required '
+                                        f'process[quitter-2] exited with code {code}')
+    else:
+        assert '[ERROR]' not in out
     assert 'Traceback' not in out
 
 

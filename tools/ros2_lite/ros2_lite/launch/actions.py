@@ -14,6 +14,7 @@ from typing import Sequence
 
 from ros2_lite.launch.conditions import Condition
 from ros2_lite.launch.errors import LaunchArgumentError
+from ros2_lite.launch.events import describe_returncode
 from ros2_lite.launch.events import Event
 from ros2_lite.launch.events import EventHandler
 from ros2_lite.launch.events import ProcessExited
@@ -268,20 +269,38 @@ class EmitEvent(Action):
 
 
 class Shutdown(EmitEvent):
-    """Shut the whole launch down (``on_exit: shutdown`` uses it)."""
+    """
+    Shut the whole launch down (``on_exit: shutdown`` uses it).
+
+    Visited for a :class:`~ros2_lite.launch.events.ProcessExited` event (as a process's
+    ``on_exit``), the process is *required*: the Shutdown event carries its name and return
+    code, and the first required process that exited non-zero sets the launch's exit code
+    (:mod:`ros2_lite.launch.launch_service`).
+    """
 
     def __init__(self, *, reason: str = 'reason not given',
                  condition: Optional[Condition] = None) -> None:
         ensure_type(reason, str, 'reason', 'Shutdown')
+        self.reason = reason
         super().__init__(event=ShutdownEvent(reason=reason), condition=condition)
 
     def execute(self, context):
         event = context.get_local('event')
         if isinstance(event, ProcessExited):
-            context.logger.info(
-                'launch', f'process[{event.name}] exited with on_exit: shutdown: '
-                'shutting down launched system')
-            self.event = ShutdownEvent(reason=f'process[{event.name}] exited (on_exit: shutdown)')
+            if event.returncode == 0:
+                how = 'exited cleanly'
+            else:
+                how = f'exited with code {describe_returncode(event.returncode)}'
+            log = context.logger.info if event.returncode == 0 else context.logger.error
+            then = ('the launch is already shutting down' if context.is_shutdown
+                    else 'shutting down launched system')
+            log('launch', f'process[{event.name}] was required (on_exit: shutdown) and {how}: '
+                f'{then}')
+            self.event = ShutdownEvent(
+                reason=f'process[{event.name}] exited (on_exit: shutdown)',
+                process_name=event.name, returncode=event.returncode)
+        else:
+            self.event = ShutdownEvent(reason=self.reason)
         return super().execute(context)
 
 

@@ -4,7 +4,10 @@ Events of the launch core, and the event handlers that react to them.
 Processes emit :class:`ProcessStarted`, :class:`ProcessStdout` / :class:`ProcessStderr` and
 :class:`ProcessExited`; a :class:`Shutdown` event makes every process shut down (SIGINT,
 then SIGTERM, then SIGKILL after the timeouts). Handlers return entities (actions) to visit,
-e.g. ``OnProcessExit(target_action=node, on_exit=[Shutdown()])`` is ``on_exit: shutdown``.
+e.g. ``OnProcessExit(target_action=node, on_exit=[Shutdown()])`` is ``on_exit: shutdown``
+(the process is *required*: a Shutdown event caused by its exit carries its ``returncode``,
+which becomes the launch's exit code, see :func:`exit_code_of` and
+:mod:`ros2_lite.launch.launch_service`).
 """
 
 import signal as _signal
@@ -22,16 +25,78 @@ class Event:
         return f'{type(self).__name__}({fields})'
 
 
+#: Exit code of a process that could not be started: its program was not found (as a shell).
+NOT_FOUND_RETURNCODE = 127
+#: Exit code of a process that could not be started for another reason (as a shell).
+NOT_STARTED_RETURNCODE = 126
+
+
+def exit_code_of(returncode: int) -> int:
+    """
+    Return the exit code a shell would report for a child's ``returncode``.
+
+    Parameters
+    ----------
+    returncode : int
+        As asyncio/subprocess give it: the exit status, or -N when signal N killed it.
+
+    Returns
+    -------
+    int
+        ``returncode`` itself when it is >= 0, else 128 + N (SIGINT 130, SIGKILL 137,
+        SIGTERM 143).
+
+    """
+    returncode = int(returncode)
+    return returncode if returncode >= 0 else 128 - returncode
+
+
+def describe_returncode(returncode: int) -> str:
+    """Return ``'3'``, or ``'-9 (killed by SIGKILL)'`` for a signal death."""
+    text = str(returncode)
+    if returncode < 0:
+        try:
+            text += f' (killed by {_signal.Signals(-returncode).name})'
+        except ValueError:
+            pass
+    return text
+
+
 class Shutdown(Event):
-    """The launch is shutting down (idle, Ctrl-C, ``on_exit: shutdown``, an error ...)."""
+    """
+    The launch is shutting down (idle, Ctrl-C, ``on_exit: shutdown``, an error ...).
+
+    Parameters
+    ----------
+    reason : str
+        Why (logged at DEBUG level).
+    due_to_sigint : bool
+        The launch got Ctrl-C.
+    process_name : str, optional
+        The required process (``on_exit: shutdown``) whose exit caused this shutdown.
+    returncode : int, optional
+        That process's return code (-N for signal N); a non-zero one becomes the launch's
+        exit code if it is the first such (:mod:`ros2_lite.launch.launch_service`).
+
+    """
 
     name = 'shutdown'
 
-    def __init__(self, *, reason: str = 'reason not given', due_to_sigint: bool = False):
+    def __init__(self, *, reason: str = 'reason not given', due_to_sigint: bool = False,
+                 process_name: Optional[str] = None, returncode: Optional[int] = None):
         if not isinstance(reason, str):
             raise TypeError("Shutdown: 'reason' must be a str")
+        if process_name is not None and not isinstance(process_name, str):
+            raise TypeError("Shutdown: 'process_name' must be a str")
+        if returncode is not None and (isinstance(returncode, bool)
+                                       or not isinstance(returncode, int)):
+            raise TypeError("Shutdown: 'returncode' must be an int")
+        if (process_name is None) != (returncode is None):
+            raise ValueError("Shutdown: 'process_name' and 'returncode' go together")
         self.reason = reason
         self.due_to_sigint = bool(due_to_sigint)
+        self.process_name = process_name
+        self.returncode = returncode
 
 
 class ProcessEvent(Event):
@@ -49,7 +114,14 @@ class ProcessStarted(ProcessEvent):
 
 
 class ProcessExited(ProcessEvent):
-    """The process ended; ``returncode`` is negative (-N) when signal N killed it."""
+    """
+    The process ended; ``returncode`` is negative (-N) when signal N killed it.
+
+    A process that could not be started at all also "exits", with ``pid`` None and
+    ``returncode`` :data:`NOT_FOUND_RETURNCODE` (127: no such program) or
+    :data:`NOT_STARTED_RETURNCODE` (126: any other reason), as a shell reports them; so
+    ``on_exit: shutdown`` also ends a launch whose required process never ran.
+    """
 
     def __init__(self, *, returncode: int, **kwargs):
         super().__init__(**kwargs)

@@ -9,7 +9,9 @@ The ExecuteProcess action: run one child process and manage its life as launch d
   still alive ``sigterm_timeout`` s later (launch configuration ``sigterm_timeout``,
   default 5) it gets SIGTERM, and ``sigkill_timeout`` s after that (default 5) SIGKILL.
 * Events: ProcessStarted, ProcessStdout/ProcessStderr, ProcessExited (its ``on_exit``
-  entities are visited then, e.g. :class:`~ros2_lite.launch.actions.Shutdown`).
+  entities are visited then, e.g. :class:`~ros2_lite.launch.actions.Shutdown`: a *required*
+  process). A process that cannot be started emits ProcessExited too (``pid`` None, return
+  code 127 for a missing program, else 126), so a required one still ends the launch.
 """
 
 import asyncio
@@ -28,7 +30,10 @@ from ros2_lite.launch.actions import ensure_type
 from ros2_lite.launch.actions import LaunchDescriptionEntity
 from ros2_lite.launch.conditions import Condition
 from ros2_lite.launch.errors import LaunchError
+from ros2_lite.launch.events import describe_returncode
 from ros2_lite.launch.events import EventHandler
+from ros2_lite.launch.events import NOT_FOUND_RETURNCODE
+from ros2_lite.launch.events import NOT_STARTED_RETURNCODE
 from ros2_lite.launch.events import OnProcessExit
 from ros2_lite.launch.events import OnShutdown
 from ros2_lite.launch.events import ProcessExited
@@ -262,6 +267,10 @@ class ExecuteProcess(Action):
                 self._log.error(self.process_name, f'failed to start process: {exc.strerror}: '
                                 f"'{cmd[0]}'")
                 context.record_failure(f'process[{self.process_name}] failed to start')
+                self.returncode = (NOT_FOUND_RETURNCODE if isinstance(exc, FileNotFoundError)
+                                   else NOT_STARTED_RETURNCODE)
+                context.emit_event(ProcessExited(returncode=self.returncode,
+                                                 **self._event_args()))
                 return
             self.pid = self._process.pid
             self._log.info(self.process_name, f'process started with pid [{self.pid}]')
@@ -292,12 +301,7 @@ class ExecuteProcess(Action):
         if returncode == 0:
             self._log.info(self.process_name, f'process has finished cleanly [pid {self.pid}]')
             return
-        code = str(returncode)
-        if returncode < 0:
-            try:
-                code += f' (killed by {signal.Signals(-returncode).name})'
-            except ValueError:
-                pass
+        code = describe_returncode(returncode)
         command = ' '.join(shlex.quote(part) for part in cmd)
         self._log.error(self.process_name,
                         f"process has died [pid {self.pid}, exit code {code}, cmd '{command}'].")

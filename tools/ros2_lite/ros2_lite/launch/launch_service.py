@@ -2,13 +2,29 @@
 The launch service: visits launch descriptions and runs the event loop until all is done.
 
 ``LaunchService(launch_arguments=[('name', 'value')]).include_launch_description(ld)``
-then ``run()`` returns the exit code:
+then ``run()`` returns the exit code.
 
-* 0: every process exited with code 0;
-* 1: a process died (non-zero exit code or a signal) or failed to start, or an error
-  happened while the launch was running (each is logged, naming the process);
+A process is *required* when its exit shuts the launch down: ``on_exit: shutdown`` in YAML
+(what ros2/launch's front end accepts too), ``on_exit=[Shutdown()]`` from Python, or any
+``OnProcessExit`` handler returning a :class:`~ros2_lite.launch.actions.Shutdown`. Whenever
+a required process exits (during start-up or the run, whatever its code) every process gets
+SIGINT, as below. The exit code of the launch, first rule that applies:
+
 * 2: the launch description is wrong (missing/bad argument, unknown package, bad
-  substitution ...), found before any process was started.
+  substitution ...), found before any process was started;
+* the code of the *first required process that exited non-zero*, in the order the launch
+  saw the exits: its exit status N (1..255); 128 + S when signal S killed it (a shell's
+  convention: SIGINT 130, SIGKILL 137, SIGTERM 143, also when the launch's own escalation
+  killed it); 127 when its program does not exist and 126 when it could not be started for
+  another reason. A required process exiting 0 (the simulator at the end of a run) shuts
+  the launch down without setting a code;
+* 1: another process died (non-zero exit code or a signal) or failed to start, or an error
+  happened while the launch was running (each is logged, naming the process);
+* 0: every process exited with code 0 (including after Ctrl-C).
+
+ros2/launch itself returns 0 in the required-process case (its ``Shutdown`` action logs
+"process[...] was required: shutting down launched system" and the launch ends cleanly);
+this launcher reports the code so that scripts and tests see why the graph stopped.
 
 Ctrl-C (SIGINT) or SIGTERM to the launcher shuts everything down: every process group gets
 SIGINT, then SIGTERM after ``sigterm_timeout`` and SIGKILL after ``sigkill_timeout`` more
@@ -23,6 +39,8 @@ import traceback
 from ros2_lite.launch.actions import ensure_type
 from ros2_lite.launch.actions import LaunchDescriptionEntity
 from ros2_lite.launch.errors import LaunchError
+from ros2_lite.launch.events import describe_returncode
+from ros2_lite.launch.events import exit_code_of
 from ros2_lite.launch.events import OnShutdown
 from ros2_lite.launch.events import Shutdown
 from ros2_lite.launch.launch_context import LaunchContext
@@ -70,6 +88,7 @@ class LaunchService:
         self._sigint_received = False
         self._usage_error = False
         self._runtime_error = False
+        self._required_exit = None
         self._loop = None
 
     def include_launch_description(self, launch_description) -> None:
@@ -80,7 +99,7 @@ class LaunchService:
 
     # running -----------------------------------------------------------------------------
     def run(self, *, shutdown_when_idle: bool = True) -> int:
-        """Run until everything is done; return the exit code (0, 1 or 2, see module doc)."""
+        """Run until everything is done; return the exit code (see the module doc)."""
         return asyncio.run(self.run_async(shutdown_when_idle=shutdown_when_idle))
 
     async def run_async(self, *, shutdown_when_idle: bool = True) -> int:
@@ -128,13 +147,14 @@ class LaunchService:
                 get_event.cancel()
             for sig in signals:
                 loop.remove_signal_handler(sig)
+            if self._required_exit is not None and not self._usage_error:
+                name, returncode = self._required_exit
+                self._log.error('launch', f'exit code {exit_code_of(returncode)}: required '
+                                f'process[{name}] exited with code '
+                                f'{describe_returncode(returncode)}')
             self._log.close()
             context._loop = None
-        if self._usage_error:
-            return EXIT_USAGE
-        if context.failures or self._runtime_error:
-            return EXIT_FAILURE
-        return EXIT_OK
+        return self._exit_code()
 
     def shutdown(self) -> None:
         """Ask a running service to shut down; callable from any thread, or a handler."""
@@ -169,7 +189,18 @@ class LaunchService:
         self._shutting_down = True
         self.context._is_shutdown = True
 
+    def _exit_code(self) -> int:
+        if self._usage_error:
+            return EXIT_USAGE
+        if self._required_exit is not None:
+            return exit_code_of(self._required_exit[1])
+        if self.context.failures or self._runtime_error:
+            return EXIT_FAILURE
+        return EXIT_OK
+
     def _on_shutdown_event(self, event, context):
+        if event.returncode and self._required_exit is None:
+            self._required_exit = (event.process_name, event.returncode)
         self._shutting_down = True
         context._is_shutdown = True
         if event.reason != 'idle':
