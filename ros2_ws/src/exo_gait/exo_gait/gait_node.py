@@ -10,8 +10,15 @@ The gait node: look-ahead reference chunks on /gait/reference, the intention-dri
 * ``/gait/intention`` (``std_msgs/msg/String``): ``fast`` schedules the eqs. (25)-(26) switch at
   the first instant not yet covered by a published chunk (nothing already sent is rewritten,
   so lockstep stays deterministic; the delay is at most the look-ahead, < 100 ms of sim time).
-  ``slow`` while slow changes nothing; anything else is refused with a warning naming the
-  accepted values.
+  ``slow`` while slow changes nothing. The rule is exact: only the strings ``fast`` and
+  ``slow`` are accepted (case-sensitive, no whitespace stripped: ``FAST`` and `` fast`` are
+  refused); anything else is refused with a warning naming the accepted values and showing
+  the value through :func:`exo_graph.throttle.shorten` (its repr, cut to 200 characters).
+* The topic is open to any process on the domain (no DDS security here, docs/security.md), so
+  every per-message log line is throttled with :class:`exo_graph.throttle.Throttle`: at most
+  one line per second per cause (refused value, ``slow`` in fast mode, repeated ``fast`` ...),
+  carrying the count suppressed since the previous one; counts still pending at shutdown are
+  logged then.
 * ``/gait/mode`` (``std_msgs/msg/String``, transient-local): ``slow``, ``transition``, ``fast``.
 * Parameter ``switch_at`` (sim s, negative = none) schedules the same switch for scripted runs.
 """
@@ -35,13 +42,19 @@ from exo_graph import qos as graph_qos
 from exo_graph.contract import STEP_NS
 from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes, sim_time_overrides
 from exo_graph.stamps import stamp_ns_of
+from exo_graph.throttle import shorten, Throttle
+
+#: Minimum wall time between two log lines of one cause (s).
+LOG_PERIOD_S = 1.0
 
 
 class GaitNode(Node):
     """Thin adapter publishing :class:`exo_gait.gait.GaitReference` in chunks."""
 
-    def __init__(self, *, parameter_overrides=None):
-        super().__init__('gait_node', parameter_overrides=parameter_overrides or [])
+    def __init__(self, *, parameter_overrides=None, context=None):
+        super().__init__(contract.GAIT_NODE, parameter_overrides=parameter_overrides or [],
+                         context=context)
+        self.log_throttle = Throttle(LOG_PERIOD_S)
         d = ParameterDescriptor
         self.declare_parameter('switch_at', -1.0, d(
             description='scripted switch time Ts in sim seconds (negative: wait for intention)'))
@@ -87,23 +100,37 @@ class GaitNode(Node):
         self.get_logger().info(f'switch to fast mode scheduled at t = {ts_ns / 1e9:.3f} s '
                                f'({why}); transient until {switch.end_time:.3f} s')
 
+    def _log(self, level: str, cause: str, line: str) -> None:
+        """Log a per-message ``line`` at ``level``, throttled per ``cause``."""
+        text = self.log_throttle.text(cause, line)
+        if text is not None:
+            getattr(self.get_logger(), level)(text)
+
+    def log_suppressed(self) -> None:
+        """Log how many lines of each cause are still suppressed (at shutdown)."""
+        for cause, count in self.log_throttle.pending().items():
+            self.get_logger().info(f'{cause}: {count} more line(s) suppressed since the last one')
+
     def _on_intention(self, msg: String) -> None:
-        value = msg.data.strip().lower()
+        value = msg.data
         if value not in contract.INTENTIONS:
-            self.get_logger().warning(f'refusing intention {msg.data!r}: accepted values are '
-                                      f'{", ".join(contract.INTENTIONS)}; nothing changes')
+            self._log('warning', 'refusing intention',
+                      f'refusing intention {shorten(value)}: accepted values are '
+                      f'{", ".join(contract.INTENTIONS)} (exactly, case-sensitive); nothing '
+                      'changes')
             return
         now = self.get_clock().now().nanoseconds
         if value == 'slow':
             if self.reference.switch is None:
-                self.get_logger().info('intention slow: already in slow mode')
+                self._log('info', 'intention slow', 'intention slow: already in slow mode')
             else:
-                self.get_logger().warning('intention slow: returning from the fast mode is not '
-                                          'part of eqs. (25)-(26); nothing changes')
+                self._log('warning', 'intention slow',
+                          'intention slow: returning from the fast mode is not part of eqs. '
+                          '(25)-(26); nothing changes')
             return
         if self.reference.switch is not None:
-            self.get_logger().info(f'intention fast: the switch is already scheduled at '
-                                   f't = {self.reference.switch.switch_time:.3f} s')
+            self._log('info', 'intention fast', f'intention fast: the switch is already '
+                      f'scheduled at t = {self.reference.switch.switch_time:.3f} s')
             return
         ts = max(self.next_chunk_ns, now)
         self._schedule(ts, f'intention received at t = {now / 1e9:.3f} s')
@@ -134,9 +161,14 @@ def build_nodes(args, exit_: ProcessExit):
     return [GaitNode(parameter_overrides=sim_time_overrides(args))]
 
 
+def _on_shutdown(nodes) -> None:
+    for node in nodes:
+        node.log_suppressed()
+
+
 def main(args=None) -> int:
     """Entry point of ``gait_node``."""
-    return run_nodes(build_nodes, args)
+    return run_nodes(build_nodes, args, on_shutdown=_on_shutdown)
 
 
 if __name__ == '__main__':
