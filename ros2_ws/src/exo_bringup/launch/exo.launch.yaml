@@ -2,7 +2,8 @@
 # Standard ROS 2 YAML launch format: the real `ros2 launch` runs it unchanged.
 #   ros2 launch exo_bringup exo.launch.yaml duration:=8.0 switch_at:=4.0 controller:=mfc
 # With duration > 0 the simulator exits at the end of the run and (on_exit: shutdown) the
-# whole graph shuts down cleanly.
+# whole graph shuts down cleanly. Every node is required (on_exit: shutdown): one that exits
+# or dies ends the launch, which then exits with that node's code (ros2_lite's launch).
 launch:
 - arg: {name: controller, default: mfanftsmc, description: "control law: mfanftsmc | mfc | nftsmc | tde2"}
 - arg: {name: scenario, default: rehab, description: "scenario: rehab | paper (gait, drives and the law's gains; gait_file, actuator_config, gains_file override single pieces)"}
@@ -62,6 +63,7 @@ launch:
     pkg: exo_gait
     exec: gait_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: switch_at, value: $(var switch_at)}
     - {name: scenario, value: $(var scenario)}
@@ -72,6 +74,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
@@ -84,6 +87,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
@@ -97,6 +101,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
@@ -110,6 +115,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
@@ -123,6 +129,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
@@ -136,6 +143,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
@@ -149,6 +157,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
@@ -162,6 +171,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
@@ -175,6 +185,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
@@ -188,6 +199,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
@@ -201,6 +213,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: controller, value: $(var controller)}
     - {name: scenario, value: $(var scenario)}
@@ -214,6 +227,7 @@ launch:
     pkg: exo_bag
     exec: recorder
     output: screen
+    on_exit: shutdown
     param:
     - {name: output, value: $(var bag)}
     - {name: custom_data, value: ["scenario=$(var scenario)", "controller=$(var controller)"]}

@@ -1,0 +1,144 @@
+"""
+Failure paths of the launch (issue 10): a required process that exits ends the whole graph.
+
+Launch_testing style: each test starts ``exo.launch.yaml`` with the project's launcher on its
+own ROS_DOMAIN_ID, waits for readiness by the launch's output and the first ``/clock``
+messages (never a sleep), makes one process fail, and checks that the launch ends within a
+few seconds with the exit code of the rule in :mod:`ros2_lite.launch.launch_service` (the
+first required process that exited non-zero: its code, 128 + N for signal N), that every
+other process was stopped with SIGINT and finished cleanly, that no process is left running
+and that nothing printed a traceback.
+"""
+
+import os
+import re
+import signal
+import time
+
+import pytest
+from rosgraph_msgs.msg import Clock
+
+from graph import launch, Observer
+
+from exo_graph import contract
+from exo_graph import qos as graph_qos
+
+pytestmark = pytest.mark.integration
+
+#: Upper bound of "within seconds" from the fault to the end of the launch (measured: < 1 s
+#: on an idle machine; the bound is for a loaded one).
+END_WITHIN_S = 20.0
+#: Bound of the start-up failure (python imports of three processes included).
+START_FAILURE_WITHIN_S = 60.0
+
+
+def _pids(output):
+    """Return ``{'sim_node-1': pid, ...}`` from the launch's "process started" lines."""
+    return {name: int(pid) for name, pid in
+            re.findall(r'\[INFO\] \[([\w.-]+-\d+)\]: process started with pid \[(\d+)\]',
+                       output)}
+
+
+def _running(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie is not running
+        with open(f'/proc/{pid}/stat') as stat:
+            return stat.read().split(')')[-1].split()[0] != 'Z'
+    except OSError:
+        return False
+
+
+def _assert_stopped_cleanly(output, pids, failed):
+    """Every process but ``failed`` got SIGINT and exited 0; none is still running."""
+    for name in pids:
+        if name == failed:
+            continue
+        assert f"sending signal 'SIGINT' to process[{name}]" in output, (name, output)
+        assert re.search(rf'\[INFO\] \[{re.escape(name)}\]: process has finished cleanly',
+                         output), (name, output)
+    assert [name for name, pid in pids.items() if _running(pid)] == []
+    assert 'Traceback' not in output, output
+
+
+@pytest.mark.parametrize('layout, processes', [('composed', 3), ('separate', 12)])
+def test_unknown_controller_ends_the_launch_with_exit_2(ros_domain_id, layout, processes):
+    graph = launch('controller:=pid', f'layout:={layout}')
+    started = time.monotonic()
+    try:
+        code = graph.wait(timeout=START_FAILURE_WITHIN_S)
+    finally:
+        graph.kill_group()
+    elapsed = time.monotonic() - started
+    out = graph.output
+    print(f'controller:=pid, {layout}: exit {code} after {elapsed:.1f} s')
+    assert code == 2, out
+    assert elapsed < START_FAILURE_WITHIN_S
+    assert "error: parameter controller: unknown 'pid'" in out
+    pids = _pids(out)
+    assert len(pids) == processes, out
+    first = re.search(r'\[ERROR\] \[launch\]: process\[(mfanftsmc_node-\d+)\] was required '
+                      r'\(on_exit: shutdown\) and exited with code 2: shutting down launched '
+                      r'system', out)
+    assert first, out
+    assert out.splitlines()[-1] == (f'[ERROR] [launch]: exit code 2: required '
+                                    f'process[{first.group(1)}] exited with code 2')
+    # the simulator and the gait node were stopped by the launch, not by their own error
+    pids = {n: p for n, p in pids.items() if not n.startswith('mfanftsmc_node')}
+    _assert_stopped_cleanly(out, pids, failed=None)
+
+
+def _kill_during_the_run(domain, target, *args):
+    """Run the graph until stopped, SIGKILL ``target`` after 0.2 s of sim time; the outcome."""
+    obs = Observer(domain)
+    obs.record(contract.CLOCK_TOPIC, Clock, graph_qos.CLOCK_QOS)
+    graph = launch(*args)
+    try:
+        graph.wait_for_line(r'discovery complete: simulation starts')
+
+        def now():
+            clocks = obs.get(contract.CLOCK_TOPIC)
+            return clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9 if clocks else -1.0
+        obs.wait_until(lambda: now() >= 0.2, what='sim time 0.2 s (the graph is stepping)')
+        pids = _pids(graph.output)
+        victim = next(name for name in pids if re.fullmatch(rf'{target}-\d+', name))
+        os.kill(pids[victim], signal.SIGKILL)
+        killed = time.monotonic()
+        code = graph.wait(timeout=END_WITHIN_S + 30)
+        elapsed = time.monotonic() - killed
+    finally:
+        graph.kill_group()
+        obs.close()
+    return code, elapsed, graph.output, pids, victim
+
+
+@pytest.mark.parametrize('target, args', [
+    ('gait_node', ()),
+    ('mfanftsmc_node', ()),
+    ('recorder', ('record:=true',)),
+], ids=['gait_node', 'controller', 'recorder'])
+def test_sigkill_of_a_required_process_ends_the_launch_with_137(ros_domain_id, tmp_path,
+                                                                target, args):
+    if 'record:=true' in args:
+        args += (f'bag:={tmp_path / "bag"}',)
+    code, elapsed, out, pids, victim = _kill_during_the_run(ros_domain_id, target, *args)
+    print(f'SIGKILL of {victim}: exit {code} after {elapsed:.2f} s')
+    assert code == 128 + signal.SIGKILL, out
+    assert elapsed < END_WITHIN_S, out
+    assert f'[ERROR] [{victim}]: process has died [pid {pids[victim]}, exit code -9 (killed ' \
+           'by SIGKILL)' in out
+    assert out.splitlines()[-1] == (f'[ERROR] [launch]: exit code 137: required '
+                                    f'process[{victim}] exited with code -9 (killed by SIGKILL)')
+    _assert_stopped_cleanly(out, pids, failed=victim)
+
+
+def test_sigkill_of_one_separate_controller_ends_the_launch(ros_domain_id):
+    code, elapsed, out, pids, victim = _kill_during_the_run(
+        ros_domain_id, 'mfanftsmc_node', 'layout:=separate', 'controller:=mfc')
+    print(f'SIGKILL of {victim} (separate layout): exit {code} after {elapsed:.2f} s')
+    assert len(pids) == 12
+    assert code == 137, out
+    assert elapsed < END_WITHIN_S, out
+    _assert_stopped_cleanly(out, pids, failed=victim)
