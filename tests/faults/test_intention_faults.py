@@ -5,14 +5,15 @@ Any process on the domain may publish the intention (no DDS security here: docs/
 The gait node's rule: exactly ``fast`` or ``slow`` (case-sensitive, no whitespace stripped);
 anything else is refused with a warning that shows the value through ``shorten`` (its repr,
 at most 200 characters), throttled to one line per second per cause with the suppressed
-count. The test sends ``FAST``, `` fast``, a 1 MB string and a flood of 3000 bad values, and
-checks that the mode never changes, that the log stays short and slow, and that ``fast``
-still switches afterwards. Readiness comes from the launch's output and first messages;
+count. The test sends ``FAST``, `` fast``, a string that is not UTF-8, a 1 MB string and a
+flood of 3000 bad values, and checks that the mode never changes, that the log stays short
+and slow, and that ``fast`` still switches afterwards. Readiness comes from the launch's output and first messages;
 a refusal that the throttle may hide is re-sent until its line appears (an event, not a
 sleep).
 """
 
 import re
+import struct
 import time
 
 import pytest
@@ -65,7 +66,7 @@ def test_bad_intentions_are_refused_throttled_and_fast_still_switches(ros_domain
         """Publish ``value`` until a gait node line matches ``pattern`` (throttle-proof)."""
         deadline = time.monotonic() + timeout
         while True:
-            publisher.publish(String(data=value))
+            publisher.publish(value if isinstance(value, bytes) else String(data=value))
             try:
                 return graph.wait_for_line(pattern, timeout=0.25)
             except AssertionError:
@@ -80,6 +81,10 @@ def test_bad_intentions_are_refused_throttled_and_fast_still_switches(ros_domain
                                 graph_qos.INTENTION_QOS)
         graph.wait_for_line(r"refusing intention 'FAST': accepted values are fast, slow")
         send_until_logged(' fast', r"refusing intention ' fast': accepted values are fast")
+        # not UTF-8 (a raw CDR std_msgs/String): rclpy decodes it with replacement characters
+        payload = b'\xff\xfe fast \xc3'
+        raw = b'\x00\x01\x00\x00' + struct.pack('<I', len(payload) + 1) + payload + b'\x00'
+        send_until_logged(raw, "refusing intention '\ufffd\ufffd fast \ufffd': accepted")
         huge = 'F' * 1_000_000
         send_until_logged(huge, r"refusing intention 'FFFF.*\.\.\. \(1000002 chars\): "
                                 r'accepted values are fast, slow')
@@ -111,7 +116,7 @@ def test_bad_intentions_are_refused_throttled_and_fast_still_switches(ros_domain
     assert code == 0, graph.output[-5000:]
     graph.assert_no_traceback()
     received = float(re.search(r'intention received at t = ([0-9.]+) s', line).group(1))
-    assert received >= sent_at
+    assert received >= sent_at - 0.0005  # logged with 3 decimals
     assert modes()[:2] == ['slow', 'transition']
 
     lines = _gait_lines(graph.output)
