@@ -22,9 +22,10 @@ SIGINT, as below. The exit code of the launch, first rule that applies:
   happened while the launch was running (each is logged, naming the process);
 * 0: every process exited with code 0 (including after Ctrl-C).
 
-ros2/launch itself returns 0 in the required-process case (its ``Shutdown`` action logs
-"process[...] was required: shutting down launched system" and the launch ends cleanly);
-this launcher reports the code so that scripts and tests see why the graph stopped.
+ros2/launch's ``Shutdown`` action only logs "process[...] was required: shutting down
+launched system" and shuts down; its return code does not carry the process's code (0 unless
+launch itself failed). This launcher reports the code so that scripts and tests see why the
+graph stopped.
 
 Ctrl-C (SIGINT) or SIGTERM to the launcher shuts everything down: every process group gets
 SIGINT, then SIGTERM after ``sigterm_timeout`` and SIGKILL after ``sigkill_timeout`` more
