@@ -2,7 +2,8 @@
 # Standard ROS 2 YAML launch format: the real `ros2 launch` runs it unchanged.
 #   ros2 launch exo_bringup exo.launch.yaml duration:=8.0 switch_at:=4.0 controller:=mfc
 # With duration > 0 the simulator exits at the end of the run and (on_exit: shutdown) the
-# whole graph shuts down cleanly.
+# whole graph shuts down cleanly. Every node is required (on_exit: shutdown): one that exits
+# or dies ends the launch, which then exits with that node's code (ros2_lite's launch).
 launch:
 - arg: {name: controller, default: mfanftsmc, description: "control law: mfanftsmc | mfc | nftsmc | tde2"}
 - arg: {name: scenario, default: rehab, description: "scenario: rehab | paper (gait, drives and the law's gains; gait_file, actuator_config, gains_file override single pieces)"}
@@ -65,6 +66,7 @@ launch:
     pkg: exo_gait
     exec: gait_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: switch_at, value: $(var switch_at)}
     - {name: scenario, value: $(var scenario)}
@@ -75,6 +77,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
@@ -88,6 +91,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
@@ -102,6 +106,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
@@ -116,6 +121,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
@@ -130,6 +136,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
@@ -144,6 +151,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
@@ -158,6 +166,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
@@ -172,6 +181,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
@@ -186,6 +196,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
@@ -200,6 +211,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
@@ -214,6 +226,7 @@ launch:
     pkg: exo_control
     exec: mfanftsmc_node
     output: screen
+    on_exit: shutdown
     param:
     - {name: mode, value: $(var mode)}
     - {name: controller, value: $(var controller)}
@@ -228,6 +241,7 @@ launch:
     pkg: exo_bag
     exec: recorder
     output: screen
+    on_exit: shutdown
     param:
     - {name: output, value: $(var bag)}
     - {name: custom_data, value: ["scenario=$(var scenario)", "controller=$(var controller)"]}
