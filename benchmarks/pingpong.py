@@ -19,6 +19,12 @@ Two roles, run as separate processes in the same ROS domain:
     stamp (zero effort, zero record). With ``--sim-time`` (default, like the graph's
     controllers) every node also runs on /clock (rclpy's time source subscribes to it).
 
+``bench_graph.py``'s ``bare`` case (the bare message pattern the graph is compared against) is
+``pingpong.py sim --state-replies ignore`` with ``pingpong.py controllers --no-sim-time``: one
+/joint_states sample per step to 10 nodes (10 subscriptions) in one process, 10 effort commands
+back, no /clock subscribers. Its ``pingpong`` / ``pingpong_separate`` cases use the defaults
+(the pattern of the graph before its controllers left /clock).
+
 Same topics, types, QoS profiles (:mod:`exo_graph.contract`, :mod:`exo_graph.qos`), message builders
 (:mod:`exo_sim.messages`, :mod:`exo_control.messages`), executor and spin loop
 (:func:`exo_graph.runtime.run_nodes`, i.e. ``make_executor()`` + ``spin_once``) as the
