@@ -68,6 +68,7 @@ launch:
     output: screen
     on_exit: shutdown
     param:
+    - {name: mode, value: $(var mode)}
     - {name: switch_at, value: $(var switch_at)}
     - {name: scenario, value: $(var scenario)}
     - {name: gait_file, value: $(var gait_file)}

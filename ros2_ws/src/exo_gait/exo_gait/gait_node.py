@@ -21,6 +21,12 @@ The gait node: look-ahead reference chunks on /gait/reference, the intention-dri
   logged then.
 * ``/gait/mode`` (``std_msgs/msg/String``, transient-local): ``slow``, ``transition``, ``fast``.
 * Parameter ``switch_at`` (sim s, negative = none) schedules the same switch for scripted runs.
+* Time: the node's sim time is the newest ``/clock`` stamp it has received; it reads ``/clock``
+  reliable keep-last 1 (:data:`exo_graph.qos.CLOCK_LATEST_QOS`: only the newest time matters,
+  so a slow node never works through a backlog), and needs no ``use_sim_time`` (default false:
+  no time-source subscription beside its own). ``mode:=realtime`` also asks for ``rt_priority``
+  (SCHED_FIFO 70) and ``cpus`` ([1], beside the controllers) for the whole process: the
+  reference generator is part of the 1 kHz loop, and a starved one lets the reference run out.
 """
 
 from __future__ import annotations
@@ -39,8 +45,9 @@ from exo_gait.gait import BaseGait, GaitReference, load_gait_config, ModeSwitch
 from exo_gait.messages import chunk_to_msg
 from exo_graph import contract
 from exo_graph import qos as graph_qos
+from exo_graph import realtime
 from exo_graph.contract import STEP_NS
-from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes, sim_time_overrides
+from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes
 from exo_graph.stamps import stamp_ns_of
 from exo_graph.throttle import shorten, Throttle
 
@@ -66,6 +73,19 @@ class GaitNode(Node):
         self.declare_parameter('gait_file', '', d(
             description="gait YAML (default: the scenario's)"))
         self.declare_parameter('blend', '', d(description='transient blend: printed|smooth'))
+        self.declare_parameter('mode', 'lockstep', d(
+            description="the simulator's stepping mode: lockstep | realtime (in realtime the "
+                        'process asks for rt_priority and cpus)'))
+        self.declare_parameter('rt_priority', 70, d(
+            description='realtime mode: SCHED_FIFO priority of the process (0: none)'))
+        self.declare_parameter('cpus', [1], d(
+            description='realtime mode: CPUs the process may run on ([]: any)'))
+        self.stepping_mode = self.get_parameter('mode').value
+        graph_qos.joint_states_qos(self.stepping_mode)  # a bad mode: one line, exit 2
+        self.rt = {'priority': int(self.get_parameter('rt_priority').value),
+                   'cpus': [int(c) for c in self.get_parameter('cpus').value]}
+        if not 0 <= self.rt['priority'] <= 99:
+            raise ValueError(f'parameter rt_priority: expected 0..99, got {self.rt["priority"]}')
         self.chunk_steps = int(self.get_parameter('chunk_steps').value)
         self.lookahead = int(self.get_parameter('lookahead_chunks').value)
         if self.chunk_steps < 1 or self.lookahead < 1:
@@ -81,6 +101,8 @@ class GaitNode(Node):
             ModeSwitch(switch_time=0.0, **self.switch_defaults)
         self.reference = GaitReference(BaseGait(params))
         self.next_chunk_ns = 0
+        #: sim time: the newest /clock stamp received
+        self.now_ns = 0
         self.mode: Optional[str] = None
         self.ref_pub = self.create_publisher(JointTrajectory, contract.REFERENCE_TOPIC,
                                              graph_qos.REFERENCE_QOS)
@@ -90,7 +112,8 @@ class GaitNode(Node):
             self._schedule(int(round(switch_at * 1e9)), 'parameter switch_at')
         self.create_subscription(String, contract.INTENTION_TOPIC, self._on_intention,
                                  graph_qos.INTENTION_QOS)
-        self.create_subscription(Clock, contract.CLOCK_TOPIC, self._on_clock, graph_qos.CLOCK_QOS)
+        self.create_subscription(Clock, contract.CLOCK_TOPIC, self._on_clock,
+                                 graph_qos.CLOCK_LATEST_QOS)
         self._publish_mode(0)
         self._fill(0)
 
@@ -119,7 +142,7 @@ class GaitNode(Node):
                       f'{", ".join(contract.INTENTIONS)} (exactly, case-sensitive); nothing '
                       'changes')
             return
-        now = self.get_clock().now().nanoseconds
+        now = self.now_ns
         if value == 'slow':
             if self.reference.switch is None:
                 self._log('info', 'intention slow', 'intention slow: already in slow mode')
@@ -137,6 +160,9 @@ class GaitNode(Node):
 
     def _on_clock(self, msg: Clock) -> None:
         now = stamp_ns_of(msg.clock)
+        if now < self.now_ns:
+            return  # an older time (another publisher, or a restarted simulator): ignored
+        self.now_ns = now
         self._fill(now)
         self._publish_mode(now)
 
@@ -157,8 +183,13 @@ class GaitNode(Node):
 
 
 def build_nodes(args, exit_: ProcessExit):
-    """Build the gait node of this process."""
-    return [GaitNode(parameter_overrides=sim_time_overrides(args))]
+    """Build the gait node of this process (in realtime, with its realtime settings)."""
+    node = GaitNode()
+    if node.stepping_mode == 'realtime':
+        for setting in realtime.apply(**node.rt, whole_process=True):
+            (node.get_logger().info if setting.ok else node.get_logger().warning)(
+                f'realtime: {setting.text}')
+    return [node]
 
 
 def _on_shutdown(nodes) -> None:

@@ -66,6 +66,10 @@ _LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 JOINT_STATES_REALTIME_QOS = _LATEST
 #: /<joint>/effort_command in realtime mode: best effort, keep last 1.
 EFFORT_COMMAND_REALTIME_QOS = _LATEST
+#: A /clock reader that needs only the newest time (the gait node): reliable, so the last
+#: sample always arrives (a lockstep step may wait for what it triggers), keep last 1, so a
+#: slow reader never works through a backlog of past times.
+CLOCK_LATEST_QOS = _reliable(1)
 
 
 def joint_states_qos(mode: str) -> QoSProfile:

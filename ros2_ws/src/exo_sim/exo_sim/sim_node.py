@@ -185,7 +185,8 @@ class SimNode(Node):
                                        "last steps' messages reach recorders before shutdown")
         self.declare_parameter('wait_for', '', d(
             description='comma-separated node names (e.g. the recorder) whose /joint_states '
-                        'subscription must be discovered before step 0'))
+                        'subscription must be discovered before step 0; for the recorder, '
+                        'its subscriptions to /clock and every per-step topic too'))
         self.wait_for = tuple(n.strip() for n in self.get_parameter('wait_for').value.split(',')
                               if n.strip())
         self.declare_parameter('initial_state', 'reference', d(
@@ -277,10 +278,28 @@ class SimNode(Node):
                        self.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)}
         missing += [f'{name} subscribing to {contract.JOINT_STATES_TOPIC}'
                     for name in self.wait_for if name not in subscribers]
+        if contract.RECORDER_NODE in self.wait_for:
+            missing += self._recorder_missing()
         if not missing and \
                 self.state_pub.get_subscription_count() < processes + len(self.wait_for):
             missing.append(f'the {contract.JOINT_STATES_TOPIC} subscriptions to match')
         return tuple(missing)
+
+    def _recorder_missing(self) -> list:
+        """
+        Return the per-step topics the recorder does not subscribe to yet.
+
+        A recorder subscribes to a topic once it sees a publisher; a per-step topic keeps 1 s
+        of transient-local history, so a recorder that subscribed later than that after step 0
+        would miss the first steps: step 0 waits until it records every per-step topic.
+        """
+        topics = [contract.CLOCK_TOPIC]
+        for joint in self.expected:
+            topics += [contract.effort_command_topic(joint),
+                       contract.controller_state_topic(joint)]
+        return [f'{contract.RECORDER_NODE} subscribing to {topic}' for topic in topics
+                if not any(i.node_name == contract.RECORDER_NODE
+                           for i in self.get_subscriptions_info_by_topic(topic))]
 
     def _start(self) -> None:
         from exo_sim.plant import ExoPlant
