@@ -33,7 +33,7 @@ setup(
     entry_points={
         'console_scripts': [
             'experiment = exo_control.experiment:main',
-            'mfanftsmc_node = exo_control.controller_node:main',
+            'mfanftsmc_node = exo_control.entry:mfanftsmc_node',
             'tune = exo_control.tune:main',
         ],
         'exo_control.controllers': [

@@ -23,7 +23,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'gait_node = exo_gait.gait_node:main',
+            'gait_node = exo_gait.entry:gait_node',
         ],
     },
 )

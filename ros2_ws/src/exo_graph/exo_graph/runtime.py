@@ -13,6 +13,7 @@ What every node executable of the graph shares: the executor, sim time, the main
 
 from __future__ import annotations
 
+import importlib
 import signal
 import sys
 import threading
@@ -117,6 +118,44 @@ def sim_time_overrides(argv: Optional[Sequence[str]]):
 #: How long one executor wait may block before the loop checks for shutdown, s.
 SPIN_TIMEOUT_S = 0.1
 
+#: Set by SIGINT/SIGTERM from the moment :func:`run_entry` starts (the imports included).
+_STOP = threading.Event()
+#: Whether :func:`run_entry` installed the early handlers (so run_nodes keeps _STOP as it is).
+_ENTRY = {'deferred': False}
+
+
+def _on_stop_signal(*_) -> None:
+    _STOP.set()
+
+
+def run_entry(target: str, args: Optional[Sequence[str]] = None) -> int:
+    """
+    Run a node executable's ``main`` with Ctrl-C handled from the very start.
+
+    A graph node's imports (rclpy, PyBullet, numpy) take up to a second; a SIGINT then (the
+    launch shutting down a graph that is still starting) would end the process with a
+    ``KeyboardInterrupt`` traceback. The console-script entry points call this instead:
+    SIGINT/SIGTERM set a flag from the first line; a signal that arrives during the imports ends
+    the process with exit 0 before anything starts, and one that arrives later is seen by
+    :func:`run_nodes`, whose loop uses the same flag.
+
+    Parameters
+    ----------
+    target : str
+        ``'package.module:function'``, the executable's ``main(args=None) -> int``.
+    args : sequence of str, optional
+        Passed to ``main``.
+
+    """
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _on_stop_signal)
+    _ENTRY['deferred'] = True
+    module, _, function = target.partition(':')
+    main = getattr(importlib.import_module(module), function)
+    if _STOP.is_set():
+        return 0
+    return main(args)
+
 
 class ProcessExit:
     """Lets a node end the process with an exit code (e.g. the simulator at the end of a run)."""
@@ -163,8 +202,10 @@ def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
     # down by us afterwards. rclpy's own handler shuts the context down at any moment, and a
     # signal during start-up then leaves rclpy 7.1.6 hanging (EventsExecutor.spin_once never
     # returns on a context shut down before it was created; Node.destroy_node can loop).
-    stop = threading.Event()
-    previous = {sig: signal.signal(sig, lambda *_: stop.set())
+    if not _ENTRY['deferred']:
+        _STOP.clear()  # a fresh run in this process (tests run several)
+    stop = _STOP
+    previous = {sig: signal.signal(sig, _on_stop_signal)
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
