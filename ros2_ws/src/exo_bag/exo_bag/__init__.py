@@ -19,7 +19,7 @@ The names below are the public API; the recorder, player and verb are imported o
 (they need rclpy).
 """
 
-from exo_bag.errors import BagError
+from exo_bag.errors import BagError, BagWriteError
 from exo_bag.info import format_info
 from exo_bag.interfaces import message_class, message_definition, type_hash, type_name_of
 from exo_bag.qos_yaml import qos_from_yaml, qos_profiles_yaml
@@ -29,7 +29,8 @@ from exo_bag.recovery import recover, RecoverStats
 from exo_bag.writer import BagWriter, check_output
 
 __all__ = [
-    'BagError', 'BagMessage', 'BagReader', 'BagWriter', 'COMPRESSIONS', 'RecoverStats',
-    'TopicInfo', 'check_output', 'format_info', 'message_class', 'message_definition',
-    'open_bag', 'qos_from_yaml', 'qos_profiles_yaml', 'recover', 'type_hash', 'type_name_of',
+    'BagError', 'BagMessage', 'BagReader', 'BagWriteError', 'BagWriter', 'COMPRESSIONS',
+    'RecoverStats', 'TopicInfo', 'check_output', 'format_info', 'message_class',
+    'message_definition', 'open_bag', 'qos_from_yaml', 'qos_profiles_yaml', 'recover',
+    'type_hash', 'type_name_of',
 ]

@@ -2,14 +2,18 @@
 The graph's bag recorder: every topic (or a list), raw CDR bytes into a rosbag2 MCAP bag.
 
 ``ros2 run exo_bag recorder [-a | TOPIC ...] [-o DIR] [--overwrite]
-[--compression-format {zstd,lz4,none}] [--use-sim-time] [--fail-on-loss]``
+[--compression-format {zstd,lz4,none}] [--use-sim-time] [--fail-on-loss]
+[--on-record-error {stop,continue}]``
 (``ros2 bag record`` runs the same code: :mod:`exo_bag.verb` builds its options with
 :func:`add_record_arguments` and calls :func:`run`).
 
 * Subscribes raw (no deserialization) to each selected topic as soon as it has a publisher;
   a periodic graph poll picks up topics that appear later. The subscription QoS follows
   rosbag2's rule: reliable / transient-local only if every publisher offers it; the queue is
-  deep (:data:`RECORD_QOS`) so bursts of the 1 kHz graph do not overflow it.
+  deep (:data:`RECORD_QOS`, deeper than any history the graph keeps) so bursts of the 1 kHz
+  graph do not overflow it, and a transient-local subscription made late (the recorder slow
+  to start or to discover a topic) receives the publishers' whole history (the graph's
+  per-step topics keep 1 s of it).
 * Each message is written unchanged through :class:`exo_bag.writer.BagWriter`; log time =
   receive time on the node clock (sim time when ``use_sim_time`` is true, else the DDS receive
   stamp), publish time = the source timestamp, sequence = the publication sequence number.
@@ -21,11 +25,20 @@ The graph's bag recorder: every topic (or a list), raw CDR bytes into a rosbag2 
 * SIGINT/SIGTERM: the queues are drained, the bag is closed (summary + ``metadata.yaml``),
   exit 0. After SIGKILL, :func:`exo_bag.recovery.recover` gets everything up to the last chunk
   written (chunks are written when full and at least every ``flush_period`` seconds).
+* A write error (disk full, I/O error) is logged as one error line naming the file and the
+  reason; the bag is closed at once with what was written (the writer cuts the file back to
+  its last complete chunk and adds the summary if there is room: ``ros2 bag info`` reads it;
+  if not, ``ros2 bag recover`` gets every complete chunk; the line says which). Then, by
+  ``on_record_error``: ``stop`` (default) ends the process with exit code 1;
+  ``continue`` keeps the node running without recording (messages are taken and dropped, with
+  a throttled warning) and exits 1 when stopped, since the bag is incomplete.
+* Exit codes: 0; 1 (a write error, or messages lost with ``fail_on_loss``); 2 (usage error or
+  a refused output, before anything is recorded).
 
 Parameters: ``output`` (bag folder; default ``runs/<UTC time>`` under the working directory),
 ``topics`` (string array; empty = all), ``compression``, ``overwrite``, ``use_sim_time``,
-``fail_on_loss``, ``discovery_period`` (s), ``flush_period`` (s). Command-line flags override
-the parameters.
+``fail_on_loss``, ``on_record_error`` (``stop`` | ``continue``), ``discovery_period`` (s),
+``flush_period`` (s), ``custom_data``. Command-line flags override the parameters.
 """
 
 from __future__ import annotations
@@ -45,11 +58,12 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from exo_bag.errors import BagError
+from exo_bag.errors import BagError, BagWriteError
 from exo_bag.interfaces import message_class
 from exo_bag.qos_yaml import qos_profiles_yaml
 from exo_bag.records import COMPRESSIONS
 from exo_bag.writer import BagWriter, check_output
+from exo_graph.throttle import Throttle
 
 #: Subscription template: deep keep-last queue; reliability/durability adapted to the offers.
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
@@ -63,6 +77,12 @@ DEFAULT_FLUSH_PERIOD = 1.0
 SPIN_TIMEOUT = 0.1
 #: Sequence numbers the RMW uses for "not supported".
 _NO_SEQUENCE = (0, 2 ** 64 - 1)
+#: What a write error does (parameter ``on_record_error``): the first is the default.
+ON_RECORD_ERROR = ('stop', 'continue')
+#: Exit code after a write error (both ``on_record_error`` modes: the bag is incomplete).
+EXIT_WRITE_ERROR = 1
+#: Seconds between two "not recording" warnings with ``on_record_error`` continue.
+DROP_WARNING_PERIOD = 10.0
 
 
 def default_output(now: Optional[datetime.datetime] = None) -> str:
@@ -141,6 +161,7 @@ class Recorder(Node):
         self.declare_parameter('discovery_period', DEFAULT_DISCOVERY_PERIOD)
         self.declare_parameter('flush_period', DEFAULT_FLUSH_PERIOD)
         self.declare_parameter('custom_data', Parameter.Type.STRING_ARRAY)
+        self.declare_parameter('on_record_error', ON_RECORD_ERROR[0])
         output = self.get_parameter('output').value or default_output()
         try:
             topics = list(self.get_parameter('topics').value or [])
@@ -150,6 +171,10 @@ class Recorder(Node):
         if compression not in COMPRESSIONS:
             raise ValueError(f'compression {compression!r}: choose zstd, lz4 or none')
         self.fail_on_loss = bool(self.get_parameter('fail_on_loss').value)
+        self.on_record_error = str(self.get_parameter('on_record_error').value).strip().lower()
+        if self.on_record_error not in ON_RECORD_ERROR:
+            raise ValueError(f'parameter on_record_error: {self.on_record_error!r} is not one of '
+                             f'{", ".join(ON_RECORD_ERROR)}')
         self._wanted = {t if t.startswith('/') else '/' + t for t in topics} or None
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
         self.output = output
@@ -171,6 +196,13 @@ class Recorder(Node):
         self._losses: Dict[str, LossCounter] = {}
         self._skipped: Dict[str, str] = {}
         self._closed = False
+        #: The write error (one line) once writing failed; None while recording.
+        self.write_error: Optional[str] = None
+        #: True when the process should end (``on_record_error`` stop after a write error).
+        self.stop_requested = False
+        #: Messages received after a write error (not recorded).
+        self.dropped = 0
+        self._drop_throttle = Throttle(DROP_WARNING_PERIOD)
         self._write = self._writer.write
         self._now = self.get_clock().now
         # graph polling and flushing run on the steady clock: sim time only moves once
@@ -194,7 +226,7 @@ class Recorder(Node):
         return not any(part.startswith('_') for part in name.split('/'))  # hidden topics
 
     def _discover(self) -> None:
-        if self._closed:
+        if self._closed or self.write_error is not None:
             return
         for name, types in self.get_topic_names_and_types():
             if name in self._subs or name in self._skipped or not self._selected(name):
@@ -209,6 +241,9 @@ class Recorder(Node):
                 hashes = [str(i.topic_type_hash) for i in infos]
                 type_hash = next((h for h in hashes if h.startswith('RIHS')), '')
                 self._writer.add_topic(name, type_name, qos_yaml=qos_yaml, type_hash=type_hash)
+            except BagWriteError as err:
+                self._write_failed(err)
+                return
             except BagError as err:
                 self._skipped[name] = str(err)
                 self.get_logger().warning(f'Not recording {name}: {err}')
@@ -220,7 +255,9 @@ class Recorder(Node):
             sub = self.create_subscription(cls, name, callback, qos, raw=True)
             holder.append(sub)
             self._subs[name] = sub
-            self.get_logger().info(f"Subscribed to topic '{name}' ({type_name})")
+            self.get_logger().info(
+                f"Subscribed to topic '{name}' ({type_name}; {qos.reliability.name.lower()}, "
+                f"{qos.durability.name.lower().replace('_', '-')}, depth {qos.depth})")
 
     def _make_callback(self, topic: str, losses: LossCounter, holder: list):
         write = self._write
@@ -229,10 +266,16 @@ class Recorder(Node):
         sim_time = self._sim_time
 
         def take(data, info):
+            if self.write_error is not None:
+                self._drop()
+                return
             log_time = now().nanoseconds if sim_time else info['received_timestamp']
             seq = info['publication_sequence_number'] or 0
             add(seq)
-            write(topic, data, log_time, info['source_timestamp'], seq)
+            try:
+                write(topic, data, log_time, info['source_timestamp'], seq)
+            except BagError as err:
+                self._write_failed(err)
 
         def on_message(data, info):
             take(data, info)
@@ -250,8 +293,58 @@ class Recorder(Node):
         return on_message
 
     def _flush(self) -> None:
-        if not self._closed:
-            self._writer.flush()
+        if not self._closed and self.write_error is None:
+            try:
+                self._writer.flush()
+            except BagError as err:
+                self._write_failed(err)
+
+    # -- write errors ----------------------------------------------------------------------
+
+    def _write_failed(self, err: BagError) -> None:
+        """
+        Handle the first write error: close the bag with what it holds, log one line.
+
+        Then stop (``on_record_error`` stop: :attr:`stop_requested`) or keep running without
+        recording (continue).
+        """
+        if self.write_error is not None:
+            return
+        self.write_error = str(err)
+        try:
+            self._writer.close()  # the writer already cut the file back to its last chunk
+        except BagError:
+            pass
+        written = sum(self._writer.message_counts.values())
+        if self._writer.summary_written:
+            state = f'closed the bag with the {written} messages written before it'
+        else:
+            state = (f'no room to close the bag: `ros2 bag recover {self.output}` gets the '
+                     f'{written} messages written before it')
+        if self.on_record_error == 'stop':
+            action = f'on_record_error=stop: exiting with code {EXIT_WRITE_ERROR}'
+            self.stop_requested = True
+        else:
+            action = ('on_record_error=continue: no longer recording, the node keeps running '
+                      f'(exit code {EXIT_WRITE_ERROR} at the end)')
+        self._log().error(f'Recording failed: {err}; {state}; {action}')
+
+    def _drop(self) -> None:
+        """Count a message received after a write error (continue: a throttled warning)."""
+        self.dropped += 1
+        if self.on_record_error != 'continue' or self._closed:
+            return
+        line = self._drop_throttle.text(
+            'dropped', f'Not recording since the write error ({self.output}): '
+                       f'messages dropped so far: {self.dropped}')
+        if line is not None:
+            self._log().warning(line)
+
+    def _log(self):
+        """Return the node's logger, or the plain logger once the context is gone."""
+        if self.context.ok():
+            return self.get_logger()
+        return rclpy_logging.get_logger(self.get_logger().name)  # no /rosout any more
 
     # -- closing ---------------------------------------------------------------------------
 
@@ -274,11 +367,13 @@ class Recorder(Node):
         if self._closed:
             return self.total_lost
         self.drain()
+        try:
+            self._writer.close()
+        except BagError as err:  # the first write error happened in closing
+            self._write_failed(err)
         self._closed = True
         counts = self._writer.message_counts
-        self._writer.close()
-        log = self.get_logger() if self.context.ok() else rclpy_logging.get_logger(
-            self.get_logger().name)  # no /rosout once the context is gone
+        log = self._log()
         total = sum(counts.values())
         log.info(f'Recorded {total} messages on {len(counts)} topics to {self.output}')
         width = max([len('topic')] + [len(t) for t in counts])
@@ -290,7 +385,17 @@ class Recorder(Node):
         if self.total_lost:
             level = log.error if self.fail_on_loss else log.warning
             level(f'{self.total_lost} messages lost (gaps in publication sequence numbers)')
+        if self.dropped:
+            log.warning(f'{self.dropped} messages received after the write error were not '
+                        'recorded')
         return self.total_lost
+
+    @property
+    def exit_code(self) -> int:
+        """Return the process exit code for what happened (see the module docstring)."""
+        if self.write_error is not None:
+            return EXIT_WRITE_ERROR
+        return 1 if (self.fail_on_loss and self.total_lost) else 0
 
     @property
     def total_lost(self) -> int:
@@ -326,6 +431,10 @@ def add_record_arguments(parser: argparse.ArgumentParser) -> None:
                         help='stamp messages with /clock time')
     parser.add_argument('--fail-on-loss', action='store_true', default=None,
                         help='exit 1 if a message was lost')
+    parser.add_argument('--on-record-error', choices=ON_RECORD_ERROR, default=None,
+                        help='after a write error (e.g. disk full), which closes the bag with '
+                             'what was written: stop (default: exit 1 at once) or continue '
+                             '(keep running without recording; exit 1 at the end)')
 
 
 def overrides_from_args(ns: argparse.Namespace) -> List[Parameter]:
@@ -345,6 +454,8 @@ def overrides_from_args(ns: argparse.Namespace) -> List[Parameter]:
         out.append(Parameter('use_sim_time', Parameter.Type.BOOL, True))
     if ns.fail_on_loss:
         out.append(Parameter('fail_on_loss', Parameter.Type.BOOL, True))
+    if getattr(ns, 'on_record_error', None):
+        out.append(Parameter('on_record_error', Parameter.Type.STRING, ns.on_record_error))
     return out
 
 
@@ -380,7 +491,8 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None,
     """
     Run the recorder with parsed options; ``args`` carries ``--ros-args`` (if any).
 
-    Returns the exit code: 0, 1 (messages lost and ``fail_on_loss``) or 2 (usage error).
+    Returns the exit code: 0, 1 (a write error; messages lost and ``fail_on_loss``) or 2
+    (usage error, refused output).
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -396,7 +508,6 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None,
     stop = StopRequest()
     stop.install()
     node = None
-    lost = 0
     try:
         rclpy.init(args=[prog] + list(args or []),
                    signal_handler_options=SignalHandlerOptions.NO)
@@ -408,23 +519,23 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None,
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         try:
-            while not stop.requested:
+            while not stop.requested and not node.stop_requested:
                 executor.spin_once(timeout_sec=SPIN_TIMEOUT)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
-            lost = node.close()
+            node.close()
             executor.remove_node(node)
             executor.shutdown()
     except KeyboardInterrupt:
         if node is not None:
-            lost = node.close()
+            node.close()
     finally:
         stop.restore()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 1 if (node is not None and node.fail_on_loss and lost) else 0
+    return node.exit_code if node is not None else 0
 
 
 def main(args: Optional[Sequence[str]] = None) -> int:

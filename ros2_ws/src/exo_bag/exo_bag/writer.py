@@ -25,12 +25,22 @@ What is written, matching rosbag2 Jazzy:
 * A bag is a folder ``DIR/`` holding ``DIR_0.mcap`` and, on clean close, ``metadata.yaml``
   (``rosbag2_bagfile_information`` version 9); a bare ``*.mcap`` path writes only that file.
 
+Write errors (disk full, I/O error): every record group (header; a topic's schema and channel;
+a chunk with its message indexes) is written completely or not at all as far as the file is
+concerned: a failed write raises :class:`~exo_bag.errors.BagWriteError` and cuts the file back
+to the end of the last complete group (which also frees the space the partial group took).
+From then on the writer accepts no more data; :meth:`BagWriter.close` writes the summary and
+``metadata.yaml`` for what was written if there is room (``ros2 bag info`` reads the bag), and
+otherwise leaves a file that ends at the last complete chunk (``ros2 bag recover`` gets every
+message of it). :attr:`BagWriter.summary_written` says which.
+
 Deliberate differences from rosbag2: ``wstring`` counts as a primitive when dependencies are
 looked for (rosbag2 would look for a message named ``pkg/wstring`` and fall back to IDL), and
 the chunk CRC is written (rosbag2 sets ``noChunkCRC``), so that :func:`exo_bag.recover.recover`
 can tell a damaged chunk from a good one.
 """
 
+import errno
 import os
 import struct
 from typing import Dict, List, Optional, Tuple
@@ -39,7 +49,7 @@ import zlib
 import yaml
 
 from exo_bag.cdr import cdr_plan, compile_walker, normalized
-from exo_bag.errors import BagError
+from exo_bag.errors import BagError, BagWriteError, describe_os_error
 from exo_bag.interfaces import definition_with_encoding, full_type, type_name_of
 from exo_bag.interfaces import type_hash as installed_type_hash
 from exo_bag.metadata import bag_metadata_lines, metadata_yaml_text, SERIALIZATION_FORMAT
@@ -51,13 +61,13 @@ from exo_bag.records import (channel_record, COMPRESSIONS, encode_str, encode_st
                              OP_STATISTICS, OP_SUMMARY_OFFSET, PREFIX, PROFILE, QQ, schema_record,
                              U16, U32, U64, ZSTD_LEVEL)
 
-__all__ = ['BagWriter', 'check_output']
+__all__ = ['BagWriter', 'BagWriteError', 'check_output']
 
 
 class _Channel:
     """Per-topic write state (slots: attribute access is the cheapest per-message lookup)."""
 
-    __slots__ = ('id', 'topic', 'type', 'qos_yaml', 'type_hash', 'index', 'count')
+    __slots__ = ('id', 'topic', 'type', 'qos_yaml', 'type_hash', 'index', 'count', 'committed')
 
     def __init__(self, channel_id, topic, type_name, qos_yaml, type_hash_):
         self.id = channel_id
@@ -66,7 +76,8 @@ class _Channel:
         self.qos_yaml = qos_yaml
         self.type_hash = type_hash_
         self.index = bytearray()  # (log_time, offset) pairs of the open chunk
-        self.count = 0
+        self.count = 0  # messages accepted (written chunks + the open chunk)
+        self.committed = 0  # messages in chunks written to the file
 
 
 def bag_paths(path) -> Tuple[str, str, str, bool]:
@@ -88,20 +99,52 @@ def check_output(path, *, overwrite=False) -> None:
     Raise :class:`BagError` if :class:`BagWriter` would refuse ``path`` (no side effects).
 
     A bag folder counts as existing when it holds anything; a bare ``.mcap`` when the file
-    exists.
+    exists. A folder that would have to be created below a file, or in (or as) a folder this
+    process may not write, is refused too; the message names the path and the reason.
     """
     folder, file_path, _, bare = bag_paths(path)
     shown = os.fspath(path)
     if bare:
         if os.path.isdir(file_path):
             raise BagError(f'{shown}: is a folder, not an .mcap file')
-        if os.path.exists(file_path) and not overwrite:
-            raise BagError(f'{shown}: output already exists (use overwrite)')
+        if os.path.exists(file_path):
+            if not overwrite:
+                raise BagError(f'{shown}: output already exists (use overwrite)')
+            if not os.access(file_path, os.W_OK):
+                raise BagError(f'{shown}: cannot overwrite (not writable)')
+        _check_creatable(shown, folder)
         return
     if os.path.exists(folder) and not os.path.isdir(folder):
         raise BagError(f'{shown}: exists and is not a folder')
     if os.path.isdir(folder) and os.listdir(folder) and not overwrite:
         raise BagError(f'{shown}: output already exists (use overwrite)')
+    _check_creatable(shown, folder)
+
+
+def _check_creatable(shown: str, folder: str) -> None:
+    """Refuse a ``folder`` that cannot be written or created (nearest existing ancestor)."""
+    if os.path.isdir(folder):
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise BagError(f'{shown}: cannot write in {folder} ({_unwritable_reason(folder)})')
+        return
+    ancestor = os.path.dirname(folder)
+    while ancestor and not os.path.lexists(ancestor) and ancestor != os.path.dirname(ancestor):
+        ancestor = os.path.dirname(ancestor)
+    if not os.path.isdir(ancestor):
+        raise BagError(f'{shown}: cannot create folder ({ancestor} is not a folder)')
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise BagError(f'{shown}: cannot create folder in {ancestor} '
+                       f'({_unwritable_reason(ancestor)})')
+
+
+def _unwritable_reason(folder: str) -> str:
+    """Say why this process may not write ``folder``: read-only file system or permissions."""
+    try:
+        if os.statvfs(folder).f_flag & os.ST_RDONLY:
+            return 'read-only file system'
+    except OSError:
+        pass
+    return 'permission denied'
 
 
 class BagWriter:
@@ -122,6 +165,14 @@ class BagWriter:
         Replace an existing output; otherwise an existing output raises :class:`BagError`.
     write_metadata_yaml : bool or None
         Write ``metadata.yaml`` on close; None means: for a folder yes, for a bare file no.
+
+    Raises
+    ------
+    BagError
+        The output is refused (exists, cannot be created).
+    BagWriteError
+        From the constructor and from :meth:`add_topic`, :meth:`write`, :meth:`flush` or
+        :meth:`close`: writing the file failed (see the module docstring for what is kept).
 
     """
 
@@ -149,6 +200,10 @@ class BagWriter:
             raise BagError(f'{self._file_path}: cannot create ({err.strerror})') from None
         self._closed = False
         self._pos = 0
+        self._good = 0  # end of the last complete record group in the file
+        self._error: Optional[BagWriteError] = None
+        self._error_reported = False
+        self.summary_written = False
         self._custom: Dict[str, str] = {}
         self._schemas: Dict[str, int] = {}
         self._schema_records: List[bytes] = []
@@ -166,7 +221,16 @@ class BagWriter:
         self._start = None
         self._end = 0
         self._cdr_plans: Dict[type, Optional[tuple]] = {}  # class -> (layout, compiled)
-        self._out(MAGIC + mcap_record(OP_HEADER, encode_str(PROFILE) + encode_str(LIBRARY)))
+        try:
+            self._emit(MAGIC + mcap_record(OP_HEADER, encode_str(PROFILE) + encode_str(LIBRARY)))
+        except BagWriteError:
+            self._closed = True
+            self._fh.close()
+            try:  # an empty or cut header is no bag: leave no file behind
+                os.remove(self._file_path)
+            except OSError:
+                pass
+            raise
 
     # -- set-up ----------------------------------------------------------------------------
 
@@ -203,8 +267,65 @@ class BagWriter:
             raise BagError(f'{shown}: cannot create folder ({err.strerror})') from None
 
     def _out(self, data) -> None:
-        self._fh.write(data)
-        self._pos += len(data)
+        """Write ``data`` completely (an unbuffered file may take part of it); OSError."""
+        view = memoryview(data)
+        write = self._fh.write
+        while view:
+            n = write(view)
+            if not n:
+                raise OSError(errno.EIO, 'write accepted no bytes')
+            self._pos += n
+            view = view[n:]
+
+    def _emit(self, *parts, salvage=False) -> None:
+        """
+        Write one record group (all of it or, as far as the file is concerned, nothing).
+
+        On an OSError the file is cut back to the end of the last complete group; the first
+        error is kept and raised as :class:`BagWriteError` (``salvage``: the OSError itself,
+        the writer is already failed).
+        """
+        if self._error is not None and not salvage:
+            self._error_reported = True
+            raise self._error
+        try:
+            for part in parts:
+                self._out(part)
+        except OSError as err:
+            self._rewind()
+            if salvage:
+                raise
+            self._error = BagWriteError(
+                f'{self._file_path}: write failed: {describe_os_error(err)}', err.errno)
+            self._discard_open_chunk()
+            self._error_reported = True
+            raise self._error from None
+        self._good = self._pos
+
+    def _rewind(self) -> None:
+        """Cut the file back to the last complete record group (best effort)."""
+        try:
+            self._fh.truncate(self._good)
+            self._fh.seek(self._good)
+            self._pos = self._good
+        except (OSError, ValueError):
+            pass
+
+    def _discard_open_chunk(self) -> None:
+        """Forget the messages not yet written (after a write error)."""
+        self._buf = bytearray()
+        self._chunk_messages = 0
+        self._chunk_start = None
+        self._chunk_end = 0
+        self._chunk_sorted = True
+        for ch in self._channel_list:
+            ch.index = bytearray()
+            ch.count = ch.committed
+
+    @property
+    def error(self) -> Optional[BagWriteError]:
+        """Return the first write error; None while every write succeeded."""
+        return self._error
 
     # -- topics ----------------------------------------------------------------------------
 
@@ -234,7 +355,11 @@ class BagWriter:
             if existing.type != full:
                 raise BagError(f'{name}: already added with type {existing.type}, not {full}')
             return existing.id
+        if self._error is not None:
+            self._error_reported = True
+            raise self._error
         schema_id = self._schemas.get(full)
+        new_schema = None
         if schema_id is None:
             if schema is None:
                 encoding, text = definition_with_encoding(full)
@@ -242,10 +367,7 @@ class BagWriter:
             else:
                 encoding, data = schema[0], bytes(schema[1])
             schema_id = len(self._schemas) + 1
-            record = schema_record(schema_id, full, encoding, data)
-            self._schemas[full] = schema_id
-            self._schema_records.append(record)
-            self._out(record)
+            new_schema = schema_record(schema_id, full, encoding, data)
         if type_hash is None:
             type_hash = installed_type_hash(full)
         qos_text = '[]' if qos_yaml is None else str(qos_yaml)
@@ -256,8 +378,11 @@ class BagWriter:
         if channel.id > 0xFFFF:
             raise BagError(f'{name}: too many topics for one MCAP file')
         record = channel_record(channel.id, schema_id, name, SERIALIZATION_FORMAT, metadata)
+        self._emit(*([new_schema] if new_schema else []), record)
+        if new_schema:
+            self._schemas[full] = schema_id
+            self._schema_records.append(new_schema)
         self._channel_records.append(record)
-        self._out(record)
         self._channels[name] = channel
         self._channel_list.append(channel)
         return channel.id
@@ -353,6 +478,11 @@ class BagWriter:
         self._finish_chunk()
 
     def _finish_chunk(self) -> None:
+        self._check_open()
+        if self._error is not None:
+            self._discard_open_chunk()
+            self._error_reported = True
+            raise self._error
         if not self._chunk_messages:
             return
         buf = self._buf
@@ -368,11 +498,13 @@ class BagWriter:
         index_offset = chunk_offset + chunk_length
         parts = []
         offsets = []
+        counts = []
         index_len = 0
         for ch in self._channel_list:
             if not ch.index:
                 continue
             pairs = ch.index
+            counts.append((ch, len(pairs) // QQ.size))
             if not self._chunk_sorted:
                 pairs = b''.join(QQ.pack(t, o) for t, o in sorted(QQ.iter_unpack(pairs)))
             record = (PREFIX.pack(OP_MESSAGE_INDEX, 6 + len(pairs)) + U16.pack(ch.id)
@@ -381,9 +513,9 @@ class BagWriter:
             index_len += len(record)
             parts.append(record)
             ch.index = bytearray()
-        self._out(chunk_record_head)
-        self._out(data)
-        self._out(b''.join(parts))
+        self._emit(chunk_record_head, data, b''.join(parts))
+        for ch, n in counts:
+            ch.committed += n
         offsets_blob = b''.join(offsets)
         body = (struct.pack('<QQQQ', self._chunk_start, self._chunk_end, chunk_offset,
                             chunk_length)
@@ -433,45 +565,96 @@ class BagWriter:
                                   custom_data=self._custom)
 
     def close(self) -> None:
-        """Write the last chunk, the summary and footer, then ``metadata.yaml``; idempotent."""
+        """
+        Write the last chunk, the summary and footer, then ``metadata.yaml``; idempotent.
+
+        After a write error (here or earlier) the summary and ``metadata.yaml`` describe what
+        the file holds, if there is room for them (:attr:`summary_written`); else the file ends
+        at its last complete chunk. Raises :class:`BagWriteError` if the first write error
+        happens here (an error already raised by an earlier call is not raised again).
+        """
         if self._closed:
             return
+        lines = None
         try:
-            self._finish_chunk()
-            lines = self._metadata_lines()
-            serialized = '\n'.join(lines)
-            meta_offset = self._pos
-            meta_record = mcap_record(OP_METADATA, encode_str('rosbag2')
-                                      + encode_str_map({'serialized_metadata': serialized}))
-            self._out(meta_record)
-            self._metadata_indexes.append(mcap_record(
-                OP_METADATA_INDEX, QQ.pack(meta_offset, len(meta_record)) + encode_str('rosbag2')))
-            self._out(mcap_record(OP_DATA_END, U32.pack(0)))
-            self._write_summary()
+            if self._error is None:
+                try:
+                    self._finish_chunk()
+                    lines = self._write_tail(salvage=False)
+                except BagWriteError:
+                    self._error_reported = False  # first raised here: close raises it
+            if self._error is not None:
+                lines = None
+                for with_metadata in (True, False):  # the rewind freed the failed group's space
+                    try:
+                        lines = self._write_tail(salvage=True, with_metadata=with_metadata)
+                        break
+                    except OSError:
+                        continue
         finally:
             self._closed = True
-            self._fh.close()
-        if self._write_yaml:
+            try:
+                self._fh.close()
+            except OSError:
+                pass
+        self.summary_written = lines is not None
+        if lines is not None and self._write_yaml:
             tmp = self._yaml_path + '.tmp'
-            with open(tmp, 'w', encoding='utf-8') as stream:
-                stream.write(metadata_yaml_text(lines))
-            os.replace(tmp, self._yaml_path)
+            try:
+                with open(tmp, 'w', encoding='utf-8') as stream:
+                    stream.write(metadata_yaml_text(lines))
+                os.replace(tmp, self._yaml_path)
+            except OSError as err:
+                try:
+                    os.remove(tmp)
+                except OSError:
+                    pass
+                if self._error is None:  # the .mcap is complete; readers do not need the yaml
+                    self._error = BagWriteError(
+                        f'{self._yaml_path}: write failed: {describe_os_error(err)}',
+                        err.errno)
+        if self._error is not None and not self._error_reported:
+            self._error_reported = True
+            raise self._error
 
-    def _write_summary(self) -> None:
-        summary_start = self._pos
+    def _write_tail(self, *, salvage: bool, with_metadata: bool = True):
+        """
+        Write the rosbag2 metadata record, Data End, summary and footer; return their lines.
+
+        Without ``with_metadata`` (the smallest tail, when the disk is full) the rosbag2
+        metadata record is left out: readers then take ``metadata.yaml``, or the summary alone.
+        """
+        lines = self._metadata_lines()
+        serialized = '\n'.join(lines)
+        meta_offset = self._pos
+        meta_record = meta_index = b''
+        if with_metadata:
+            meta_record = mcap_record(OP_METADATA, encode_str('rosbag2')
+                                      + encode_str_map({'serialized_metadata': serialized}))
+            meta_index = mcap_record(OP_METADATA_INDEX, QQ.pack(meta_offset, len(meta_record))
+                                     + encode_str('rosbag2'))
+        data_end = mcap_record(OP_DATA_END, U32.pack(0))
+        indexes = self._metadata_indexes + ([meta_index] if meta_index else [])
+        summary = self._summary(meta_offset + len(meta_record) + len(data_end), indexes)
+        self._emit(meta_record, data_end, summary, salvage=salvage)
+        self._metadata_indexes = indexes
+        return lines
+
+    def _summary(self, summary_start: int, metadata_indexes: List[bytes]) -> bytes:
+        """Return the summary section, footer and closing magic for ``summary_start``."""
         groups = []
         blob = bytearray()
         start = self._start if self._start is not None else 0
         counts = b''.join(U16.pack(ch.id) + U64.pack(ch.count) for ch in self._channel_list)
         stats = mcap_record(OP_STATISTICS, struct.pack(
             '<QHIIIIQQ', sum(ch.count for ch in self._channel_list), len(self._schemas),
-            len(self._channel_list), 0, len(self._metadata_indexes), self._chunk_count,
+            len(self._channel_list), 0, len(metadata_indexes), self._chunk_count,
             start, self._end) + U32.pack(len(counts)) + counts)
         for opcode, records in ((OP_SCHEMA, self._schema_records),
                                 (OP_CHANNEL, self._channel_records),
                                 (OP_STATISTICS, [stats]),
                                 (OP_CHUNK_INDEX, self._chunk_indexes),
-                                (OP_METADATA_INDEX, self._metadata_indexes)):
+                                (OP_METADATA_INDEX, metadata_indexes)):
             if not records:
                 continue
             group_start = summary_start + len(blob)
@@ -484,7 +667,7 @@ class BagWriter:
                                 struct.pack('<BQQ', opcode, group_start, group_len))
         footer_head = PREFIX.pack(OP_FOOTER, 20) + QQ.pack(summary_start, offset_start)
         crc = zlib.crc32(footer_head, zlib.crc32(blob))
-        self._out(bytes(blob) + footer_head + U32.pack(crc) + MAGIC)
+        return bytes(blob) + footer_head + U32.pack(crc) + MAGIC
 
     def __enter__(self):
         return self
