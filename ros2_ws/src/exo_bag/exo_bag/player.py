@@ -10,6 +10,18 @@ recorded bytes are published unchanged in log-time order, paced by the recording
 (``--rate``), optionally from ``--start-offset`` seconds in, looping, with ``--remap OLD:=NEW``
 and ``--clock [HZ]`` (publish ``/clock`` from the bag timeline; a recorded ``/clock`` is then
 left out). SIGINT/SIGTERM stop cleanly with exit 0; bad input exits 2 with one line.
+
+Before the first message the player waits (by default) for the subscriptions that are already in
+the graph on the played topics to match its new publishers: a sample published before a
+volatile subscription has matched never reaches it. The player's view of the graph is built by
+discovery, which needs up to one participant announcement period (Fast DDS: 3 s) to find a
+participant that missed the player's initial announcements, so the wait lasts at least
+``--discovery-time`` (default :data:`DISCOVERY_TIME`, counted from the player's start) and
+ends when every subscription found on a played topic with a matching type and compatible QoS
+is matched, at most ``--match-timeout`` seconds (default :data:`MATCH_TIMEOUT`) after the
+start; on a timeout the unmatched topics are named in a warning and playback starts anyway.
+``--match-timeout 0`` starts at once. ``--wait-for-subscribers`` (wait, without a bound, until
+every played topic has a subscriber: for subscribers that do not exist yet) comes first.
 """
 
 from __future__ import annotations
@@ -17,7 +29,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from typing import Dict, Iterable, List, Optional, Sequence
+from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 from rclpy.duration import Duration
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
@@ -28,6 +40,7 @@ from exo_bag.interfaces import message_class
 from exo_bag.qos_yaml import qos_from_yaml
 from exo_bag.reader import open_bag
 from exo_graph.contract import CLOCK_TOPIC
+from exo_graph.throttle import Throttle
 
 #: Publisher queue depth used for playback (recorded offers carry no usable depth).
 PLAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
@@ -39,6 +52,13 @@ DEFAULT_CLOCK_HZ = 40.0
 ACK_TIMEOUT = 5.0
 #: Longest sleep between checks for a stop request, seconds.
 MAX_SLEEP = 0.05
+#: ``--match-timeout`` default: longest wait for the graph's subscriptions to match, seconds.
+MATCH_TIMEOUT = 10.0
+#: ``--discovery-time`` default, seconds: Fast DDS's participant announcement period (3 s)
+#: plus a margin; within it every running participant has announced itself to the player.
+DISCOVERY_TIME = 3.5
+#: Unmatched topics named in one log line (the rest are counted).
+SHOWN_TOPICS = 6
 
 
 def _same_compatibility(profiles: List[QoSProfile]) -> bool:
@@ -76,6 +96,38 @@ def playback_qos(profiles: Sequence[QoSProfile]) -> QoSProfile:
                       liveliness=LivelinessPolicy.AUTOMATIC, **extra)
 
 
+def _finite_ns(duration) -> Optional[int]:
+    """Nanoseconds of a QoS duration; None for unset (0) or infinite."""
+    ns = int(duration.nanoseconds)
+    return ns if 0 < ns < 2 ** 63 - 1 else None
+
+
+def qos_compatible(offered: QoSProfile, requested: QoSProfile) -> bool:
+    """
+    Tell whether a publisher offering ``offered`` matches a subscription requesting ``requested``.
+
+    DDS's request-versus-offer rules for reliability, durability, deadline and liveliness;
+    unset (0) and infinite durations both mean "none" (the graph reports infinite, a profile
+    made in rclpy leaves them 0, which ``rclpy.qos.qos_check_compatible`` takes for a
+    mismatch).
+    """
+    if (requested.reliability == ReliabilityPolicy.RELIABLE
+            and offered.reliability == ReliabilityPolicy.BEST_EFFORT):
+        return False
+    if (requested.durability == DurabilityPolicy.TRANSIENT_LOCAL
+            and offered.durability == DurabilityPolicy.VOLATILE):
+        return False
+    for field in ('deadline', 'liveliness_lease_duration'):
+        want = _finite_ns(getattr(requested, field))
+        have = _finite_ns(getattr(offered, field))
+        if want is not None and (have is None or have > want):
+            return False
+    if (requested.liveliness == LivelinessPolicy.MANUAL_BY_TOPIC
+            and offered.liveliness != LivelinessPolicy.MANUAL_BY_TOPIC):
+        return False
+    return True
+
+
 def parse_remaps(remaps: Iterable[str]) -> Dict[str, str]:
     """``['OLD:=NEW', ...]`` as a dict; ValueError naming a malformed entry."""
     out = {}
@@ -107,17 +159,22 @@ class Playback:
         self.clock_hz = clock_hz
         remaps = remaps or {}
         self._publishers = {}
+        #: (published topic name, type name, publisher) of every publisher of the playback
+        self._outputs: List[Tuple[str, str, object]] = []
         for name in wanted:
             info = available[name]
             cls = message_class(info.type)
             qos = playback_qos(qos_from_yaml(info.qos_yaml))
-            self._publishers[name] = node.create_publisher(cls, remaps.get(name, name), qos)
+            out = remaps.get(name, name)
+            self._publishers[name] = node.create_publisher(cls, out, qos)
+            self._outputs.append((out, info.type, self._publishers[name]))
         self._clock_pub = None
         if clock_hz is not None:
             from rosgraph_msgs.msg import Clock
             from exo_graph.qos import CLOCK_QOS
             self._clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
             self._clock_msg = Clock()
+            self._outputs.append((CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock', self._clock_pub))
         self.published = 0
 
     def wait_for_subscribers(self, stop) -> bool:
@@ -126,6 +183,79 @@ class Playback:
         while not stop.requested:
             if all(p.get_subscription_count() > 0 for p in pubs):
                 return True
+            time.sleep(MAX_SLEEP)
+        return False
+
+    def match_state(self) -> List[Tuple[str, int, int]]:
+        """
+        Return ``(topic, matched, expected)`` for every published topic.
+
+        ``expected`` counts the subscriptions the player's view of the graph has on the topic
+        with the same type and a QoS compatible with the player's publisher; ``matched`` is the
+        publisher's matched subscription count.
+        """
+        state = []
+        for topic, type_name, pub in self._outputs:
+            expected = 0
+            for info in self.node.get_subscriptions_info_by_topic(topic):
+                if info.topic_type != type_name:
+                    continue
+                if qos_compatible(pub.qos_profile, info.qos_profile):
+                    expected += 1
+            state.append((topic, pub.get_subscription_count(), expected))
+        return state
+
+    def wait_for_matches(self, stop, *, timeout: float, discovery: float, since: float,
+                         log) -> bool:
+        """
+        Wait until the subscriptions already in the graph have matched the publishers.
+
+        Parameters
+        ----------
+        stop : StopRequest
+            Ends the wait (returns False).
+        timeout : float
+            Longest wait, seconds after ``since``.
+        discovery : float
+            Shortest wait, seconds after ``since`` (discovery of running participants).
+        since : float
+            ``time.monotonic()`` at the player's start (when its discovery began).
+        log : logger
+            The node's logger: what is waited for, the outcome, unmatched topics on timeout.
+
+        Returns
+        -------
+        bool
+            True if everything found matched in time; False on a timeout or a stop.
+
+        """
+        deadline = since + timeout
+        discovered = since + min(discovery, timeout)
+        throttle = Throttle(1.0)
+        log.info(f'Waiting for the subscriptions already in the graph on the '
+                 f'{len(self._outputs)} played topics to match (discovery {discovery:g} s, '
+                 f'at most {timeout:g} s)')
+        last = None
+        while not stop.requested:
+            now = time.monotonic()
+            state = self.match_state()
+            pending = [s for s in state if s[1] < s[2]]
+            if not pending and now >= discovered:
+                found = [s for s in state if s[2]]
+                subs = sum(s[2] for s in found)
+                log.info(f'{subs} subscription(s) on {len(found)} played topic(s) matched '
+                         f'after {now - since:.2f} s' if subs else
+                         f'No subscription on the played topics after {now - since:.2f} s')
+                return True
+            if now >= deadline:
+                log.warning(f'Match timeout ({timeout:g} s): playing anyway; not matched: '
+                            f'{_describe(pending)}')
+                return False
+            if pending and pending != last:
+                line = throttle.text('pending', f'Waiting for {_describe(pending)}')
+                if line is not None:
+                    log.info(line)
+                    last = pending
             time.sleep(MAX_SLEEP)
         return False
 
@@ -180,6 +310,14 @@ class Playback:
                 pass
 
 
+def _describe(pending: Sequence[Tuple[str, int, int]]) -> str:
+    """Return ``/a (0 of 1 matched), ...`` for at most :data:`SHOWN_TOPICS` topics."""
+    shown = ', '.join(f'{topic} ({matched} of {expected} matched)'
+                      for topic, matched, expected in pending[:SHOWN_TOPICS])
+    more = len(pending) - SHOWN_TOPICS
+    return shown + (f' and {more} more topics' if more > 0 else '')
+
+
 def add_play_arguments(parser: argparse.ArgumentParser) -> None:
     """
     Add the player's options to ``parser``.
@@ -201,6 +339,13 @@ def add_play_arguments(parser: argparse.ArgumentParser) -> None:
                         help='publish topic OLD as NEW (repeatable)')
     parser.add_argument('--wait-for-subscribers', action='store_true',
                         help='start only when every played topic has a subscriber')
+    parser.add_argument('--match-timeout', type=float, default=MATCH_TIMEOUT, metavar='SEC',
+                        help='before the first message, wait up to SEC for the subscriptions '
+                             'already in the graph on the played topics to match (default '
+                             f'{MATCH_TIMEOUT:g}; 0: start at once)')
+    parser.add_argument('--discovery-time', type=float, default=DISCOVERY_TIME, metavar='SEC',
+                        help='with --match-timeout, wait at least SEC after the start for '
+                             f'running subscribers to be discovered (default {DISCOVERY_TIME:g})')
 
 
 def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None, prog: str = 'player') -> int:
@@ -219,6 +364,10 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None, prog: str 
         return usage(f'--start-offset {ns.start_offset}: must not be negative')
     if ns.clock is not None and not ns.clock > 0:
         return usage(f'--clock {ns.clock}: must be positive')
+    if not ns.match_timeout >= 0:
+        return usage(f'--match-timeout {ns.match_timeout}: must not be negative')
+    if not ns.discovery_time >= 0:
+        return usage(f'--discovery-time {ns.discovery_time}: must not be negative')
     try:
         remaps = parse_remaps(ns.remap)
         reader = open_bag(ns.bag)
@@ -234,6 +383,7 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None, prog: str 
     node = None
     try:
         rclpy.init(args=[prog] + list(args or []), signal_handler_options=SignalHandlerOptions.NO)
+        started = time.monotonic()  # the player's participant exists: discovery has begun
         node = rclpy.create_node('player')
         try:
             playback = Playback(node, reader, topics=ns.topics, remaps=remaps,
@@ -245,6 +395,12 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None, prog: str 
                  f'{reader.message_count} messages, rate {ns.rate:g}')
         if ns.wait_for_subscribers and not playback.wait_for_subscribers(stop):
             return 0
+        if ns.match_timeout > 0:
+            playback.wait_for_matches(stop, timeout=ns.match_timeout,
+                                      discovery=ns.discovery_time, since=started, log=log)
+            if stop.requested:
+                log.info('Published 0 messages (stopped)')
+                return 0
         start_ns = reader.start_ns + int(ns.start_offset * 1e9)
         while playback.play_once(stop, rate=ns.rate, start_ns=start_ns) and ns.loop:
             pass
@@ -278,5 +434,6 @@ if __name__ == '__main__':
     sys.exit(main())
 
 
-__all__ = ['Playback', 'add_play_arguments', 'main', 'parse_remaps', 'playback_qos', 'run',
-           'PLAY_QOS', 'DEFAULT_CLOCK_HZ']
+__all__ = ['Playback', 'add_play_arguments', 'main', 'parse_remaps', 'playback_qos',
+           'qos_compatible', 'run', 'PLAY_QOS', 'DEFAULT_CLOCK_HZ', 'DISCOVERY_TIME',
+           'MATCH_TIMEOUT']
