@@ -23,10 +23,9 @@ conversion taken out):
 
 ``mode`` (``lockstep`` | ``realtime``, as the simulator's) chooses the QoS of ``/joint_states``
 and the commands (:func:`exo_graph.qos.joint_states_qos`): in realtime, best effort keep-last 1
-(the newest sample wins), and every thread of the process (the executor's and the DDS threads
-that deliver the messages) asks for ``rt_priority`` (SCHED_FIFO), ``cpus`` (affinity) and
-``lock_memory`` (:mod:`exo_graph.realtime`; a warning where not permitted), with the garbage
-collector disabled.
+(the newest sample wins), and the process's executor thread asks for ``rt_priority``
+(SCHED_FIFO), ``cpus`` (affinity) and ``lock_memory`` (:mod:`exo_graph.realtime`; a warning
+where not permitted), with the garbage collector disabled.
 
 Parameters come from the law's declaration: ``gain_<key>`` (lower-cased) for every key of the
 law's gains (:meth:`exo_control.laws.JointController.gain_parameters`, i.e. its ``gains_type``
@@ -505,7 +504,10 @@ def build_nodes(args, exit_: ProcessExit):
     gc.freeze()  # the start-up objects: out of every later collection
     if boot.mode == 'realtime':
         log = nodes[0].get_logger()
-        for setting in realtime.apply(**boot.rt, whole_process=True):
+        # the executor thread only: with every thread of the process SCHED_FIFO on one CPU (the
+        # DDS threads too), a recorded realtime run stopped commanding after about 2 s and the
+        # process no longer answered SIGINT or SIGTERM (see the README's realtime notes)
+        for setting in realtime.apply(**boot.rt):
             (log.info if setting.ok else log.warning)(f'realtime: {setting.text}')
         gc.disable()
     return nodes

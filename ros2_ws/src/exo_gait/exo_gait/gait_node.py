@@ -25,7 +25,7 @@ The gait node: look-ahead reference chunks on /gait/reference, the intention-dri
   reliable keep-last 1 (:data:`exo_graph.qos.CLOCK_LATEST_QOS`: only the newest time matters,
   so a slow node never works through a backlog), and needs no ``use_sim_time`` (default false:
   no time-source subscription beside its own). ``mode:=realtime`` also asks for ``rt_priority``
-  (SCHED_FIFO 70) and ``cpus`` ([1], beside the controllers) for the whole process: the
+  (SCHED_FIFO 70) and ``cpus`` ([1], beside the controllers) for its executor thread: the
   reference generator is part of the 1 kHz loop, and a starved one lets the reference run out.
 """
 
@@ -186,7 +186,7 @@ def build_nodes(args, exit_: ProcessExit):
     """Build the gait node of this process (in realtime, with its realtime settings)."""
     node = GaitNode()
     if node.stepping_mode == 'realtime':
-        for setting in realtime.apply(**node.rt, whole_process=True):
+        for setting in realtime.apply(**node.rt):
             (node.get_logger().info if setting.ok else node.get_logger().warning)(
                 f'realtime: {setting.text}')
     return [node]

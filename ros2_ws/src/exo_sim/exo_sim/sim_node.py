@@ -562,8 +562,10 @@ class _Realtime:
     for the last 0.3 ms); the executor thread delivers the commands into the stepper.
     """
 
-    #: Sleep until this long before a deadline, then spin (s).
-    SPIN_S = 0.0003
+    #: Sleep until this long before a deadline, then spin (s). Under SCHED_FIFO a sleep wakes
+    #: within about 0.05 ms; every spun microsecond is taken from the threads that deliver the
+    #: commands, and counts against the kernel's realtime budget (95 % of each second).
+    SPIN_S = 0.0001
     #: The interpreter's switch interval in realtime mode (s): how long the stepping thread may
     #: wait for the GIL held by the executor thread.
     SWITCH_INTERVAL_S = 0.0001
@@ -609,7 +611,8 @@ class _Realtime:
             self._arming = False
             self.log.info('every joint answered state 0: the 1 kHz schedule starts')
             # the whole process (the executor and the DDS threads that deliver the commands)
-            # just below the stepping thread, and a GIL hand-over within 0.1 ms, not 5
+            # just below the stepping thread and on its CPU (elsewhere they would preempt the
+            # controllers), and a GIL hand-over within 0.1 ms, not 5
             rt = self.node.rt
             for setting in realtime.apply(priority=max(rt['priority'] - 5, 1) if rt['priority']
                                           else 0, cpus=rt['cpus'],
@@ -628,7 +631,8 @@ class _Realtime:
             self.node.publish_state()  # state 0 again, for controllers that missed it
 
     def _loop(self) -> None:
-        for setting in realtime.apply(priority=self.node.rt['priority']):
+        for setting in realtime.apply(priority=self.node.rt['priority'],
+                                      cpus=self.node.rt['cpus']):
             (self.log.info if setting.ok else self.log.warning)(f'realtime: {setting.text}')
         try:
             with realtime.GcPaused():
