@@ -167,3 +167,26 @@ def test_executable_usage_error_is_one_line(tmp_path):
     assert proc.returncode == 2
     assert 'Traceback' not in proc.stderr
     assert proc.stderr.strip().count('\n') == 0 and 'nope' in proc.stderr
+
+
+def test_a_full_disk_is_one_line_and_exit_1(tmp_path, capsys, monkeypatch):
+    """A write error of the bag (ENOSPC injected) ends the experiment with one line, no traceback."""
+    import errno
+
+    import exo_bag
+
+    real = exo_bag.BagWriter.write_message
+
+    def full(self, *args, **kwargs):
+        if getattr(self, '_test_writes', 0) > 50:
+            raise exo_bag.BagWriteError(f'{tmp_path}/run.mcap: write failed: '
+                                        f'{os.strerror(errno.ENOSPC)} (ENOSPC)')
+        self._test_writes = getattr(self, '_test_writes', 0) + 1
+        return real(self, *args, **kwargs)
+    monkeypatch.setattr(exo_bag.BagWriter, 'write_message', full)
+    code = experiment.main(['--controller', 'mfc', '--duration', '0.05', '--out',
+                            str(tmp_path / 'x'), '--quiet'])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert 'experiment: error:' in err and 'No space left on device' in err
+    assert 'Traceback' not in err

@@ -427,13 +427,14 @@ def test_lockstep_bag_is_complete_beside_cpu_hogs(tmp_path, ros_domain_id):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason='outside exo_bag: sim_node exits end_linger (0.5 s) '
-                   'after its last step, and the controllers at the launch\'s SIGINT, without '
-                   'waiting for their publishers to be acknowledged; Fast DDS repairs a starved '
-                   'reader only at the writer\'s next periodic heartbeat (up to 3 s), so a '
-                   'recorder starved through the end of a run loses what it had not received '
-                   '(seen: 0, 1 and 256 of 500; with end_linger 5 s: 500 of 500)')
 def test_recorder_starved_through_the_end_still_gets_every_step(tmp_path, ros_domain_id):
+    """
+    The simulator waits (ack_timeout) until its last states are acknowledged, then exits.
+
+    Before, it exited end_linger (0.5 s) after its last step whatever the readers had: Fast DDS
+    repairs a starved reader only at the writer's next heartbeat, and a recorder starved
+    through the end of a run got 0, 1 or 256 of 500 states.
+    """
     steps = 500
     out = tmp_path / 'starved'
     run = launch(f'duration:={steps / 1000}', 'record:=true', f'bag:={out}', name='graph')

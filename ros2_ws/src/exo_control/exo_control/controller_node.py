@@ -513,9 +513,29 @@ def build_nodes(args, exit_: ProcessExit):
     return nodes
 
 
+#: Wall s the controller process may wait at shutdown for its last messages' acknowledgements.
+ACK_TIMEOUT_S = 3.0
+
+
+def _flush(nodes) -> None:
+    """
+    Wait (bounded) until every reliable reader has acknowledged the last commands and states.
+
+    The launch stops the controllers right after the simulator's last step; a recorder still
+    catching up would otherwise lose the end of the per-joint topics.
+    """
+    import time
+    from rclpy.duration import Duration
+    deadline = time.monotonic() + ACK_TIMEOUT_S
+    for node in nodes:
+        for pub in (node.cmd_pub, node.state_pub):
+            left = max(deadline - time.monotonic(), 0.0)
+            pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+
+
 def main(args=None) -> int:
     """Entry point of ``mfanftsmc_node``."""
-    return run_nodes(build_nodes, args)
+    return run_nodes(build_nodes, args, on_shutdown=_flush)
 
 
 if __name__ == '__main__':

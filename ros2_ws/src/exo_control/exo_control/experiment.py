@@ -327,12 +327,12 @@ def main(args=None) -> int:
         print(f'experiment: {exp.controller}: sim {sim:5.2f} / {exp.duration:.2f} s, '
               f'real-time factor {sim / wall:.2f}', file=sys.stderr, flush=True)
 
+    from exo_bag import BagError, BagWriter
     try:
         with exp:
             if ns.no_bag:
                 records = exp.run(progress=None if ns.quiet else progress)
             else:
-                from exo_bag import BagWriter
                 bag_path = out / 'run.mcap'
                 with BagWriter(str(bag_path), overwrite=ns.overwrite) as writer:
                     records = exp.run(writer, progress=None if ns.quiet else progress)
@@ -340,6 +340,9 @@ def main(args=None) -> int:
     except KeyboardInterrupt:
         print('experiment: interrupted', file=sys.stderr)
         return 130
+    except BagError as exc:  # e.g. a full disk: the bag closed with what it has
+        print(f'experiment: error: {exc}', file=sys.stderr)
+        return 1
     (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n')
     print(summary_table(metrics))
     return 0

@@ -180,6 +180,10 @@ class SimNode(Node):
             description='realtime: write the counters and the lateness / command-age '
                         'histograms to this JSON file at the end'))
         self.stats_file = self.get_parameter('stats_file').value
+        self.ack_timeout = _float_param(self, 'ack_timeout', 5.0,
+                                        'wall s the simulator may wait at the end (beyond '
+                                        'end_linger) until every reader (a recorder) has '
+                                        'acknowledged its last states')
         self.end_linger = _float_param(self, 'end_linger', 0.5,
                                        'wall s to stay up after the last step, so that the '
                                        "last steps' messages reach recorders before shutdown")
@@ -437,13 +441,33 @@ class SimNode(Node):
         self.get_logger().info(f'run complete: {self.k} steps ({self.k * STEP_NS / 1e9:.3f} s '
                                f'of sim time)')
         code = self._mode.on_finish()
-        if self.end_linger > 0:
-            deadline = time.monotonic() + self.end_linger
-            self._linger = self.create_timer(
-                0.02, lambda: time.monotonic() >= deadline and self.request_exit(code),
-                clock=RosClock(clock_type=ClockType.STEADY_TIME))
-        else:
-            self.request_exit(code)
+        start = time.monotonic()
+        least, most = start + self.end_linger, start + max(self.end_linger, self.ack_timeout)
+
+        def linger() -> None:
+            now = time.monotonic()
+            if now < least:
+                return
+            if self._acknowledged():
+                self.request_exit(code)
+            elif now >= most:
+                self.get_logger().warning(
+                    f'not every reader acknowledged the last states within ack_timeout='
+                    f'{self.ack_timeout:g} s: a recorder may miss the end of the run')
+                self.request_exit(code)
+        self._linger = self.create_timer(0.02, linger,
+                                         clock=RosClock(clock_type=ClockType.STEADY_TIME))
+
+    def _acknowledged(self) -> bool:
+        """
+        Whether every reliable reader has acknowledged every state and clock sample.
+
+        A reader starved at the end of the run (a recorder on a busy machine) is repaired only at
+        the writer's next heartbeat; exiting before would lose what it has not received.
+        """
+        from rclpy.duration import Duration
+        now = Duration(nanoseconds=0)
+        return all(pub.wait_for_all_acked(now) for pub in (self.state_pub, self.clock_pub))
 
     def request_exit(self, code: int) -> None:
         """End the process with ``code`` (after the executor's current callback)."""
