@@ -49,6 +49,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from typing import Dict, List, Optional, Sequence
 
 from rclpy import logging as rclpy_logging
@@ -69,8 +70,13 @@ from exo_graph.throttle import Throttle
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
-#: At most this many queued messages are taken per callback before other work gets a turn.
+#: At most this many queued messages are taken per topic and callback before other work gets a
+#: turn.
 DRAIN_LIMIT = 2000
+#: Wall s the spin loop sleeps after each executor wake-up, so that one wake-up takes a batch of
+#: messages (22 per step of the 1 kHz graph) instead of one; far below what the 5000-deep
+#: queues hold.
+BATCH_S = 0.002
 DEFAULT_DISCOVERY_PERIOD = 0.1
 DEFAULT_FLUSH_PERIOD = 1.0
 #: Longest wait of the spin loop (how late a SIGINT/SIGTERM can be noticed), seconds.
@@ -279,15 +285,10 @@ class Recorder(Node):
 
         def on_message(data, info):
             take(data, info)
-            sub = holder[0]
-            handle = sub.handle
-            msg_type = sub.msg_type
-            with handle:
-                for _ in range(DRAIN_LIMIT):
-                    item = handle.take_message(msg_type, True)
-                    if item is None:
-                        break
-                    take(item[0], item[1])
+            # every topic, not only this one: a wake-up of the executor (a wait set of ~30
+            # subscriptions rebuilt in Python) costs more than taking a message, so one wake-up
+            # takes everything queued (the loop then sleeps BATCH_S to let a batch gather)
+            self.drain(DRAIN_LIMIT)
 
         on_message.take = take
         return on_message
@@ -348,17 +349,23 @@ class Recorder(Node):
 
     # -- closing ---------------------------------------------------------------------------
 
-    def drain(self) -> None:
-        """Take what is still queued (at shutdown: DDS may hold acknowledged samples)."""
-        for name, sub in self._subs.items():
+    def drain(self, limit: Optional[int] = None) -> None:
+        """
+        Take what is queued on every topic (at most ``limit`` per topic; None: everything).
+
+        Called from every message callback, and at shutdown (DDS may hold acknowledged samples).
+        """
+        for name, sub in list(self._subs.items()):
             take = sub.callback.take
             try:
                 with sub.handle:
-                    while True:
+                    n = 0
+                    while limit is None or n < limit:
                         item = sub.handle.take_message(sub.msg_type, True)
                         if item is None:
                             break
                         take(item[0], item[1])
+                        n += 1
             except Exception:  # noqa: BLE001 - handle already invalid at teardown
                 continue
 
@@ -521,6 +528,7 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None,
         try:
             while not stop.requested and not node.stop_requested:
                 executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+                time.sleep(BATCH_S)  # let the next batch gather (the queues are 5000 deep)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
