@@ -75,7 +75,7 @@ from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph import realtime
 from exo_graph.codecs import EffortCommandCodec, Float64MultiArrayCodec, JointStateDecoder
-from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes
+from exo_graph.runtime import declare_realtime, declare_scenario, ProcessExit, run_nodes
 from exo_graph.throttle import shorten, Throttle
 
 NODE_PREFIX = contract.CONTROLLER_NODE_PREFIX
@@ -403,12 +403,8 @@ def _bootstrap_parameters(args, overrides):
         boot.declare_parameter('mode', 'lockstep', ParameterDescriptor(
             description="the simulator's stepping mode: lockstep | realtime (QoS and, in "
                         'realtime, the scheduling below)'))
-        boot.declare_parameter('rt_priority', 80, ParameterDescriptor(
-            description='realtime mode: SCHED_FIFO priority of the executor thread (0: none)'))
-        boot.declare_parameter('cpus', [1], ParameterDescriptor(
-            description='realtime mode: CPUs the executor thread may run on ([]: any)'))
-        boot.declare_parameter('lock_memory', True, ParameterDescriptor(
-            description='realtime mode: lock the process memory (mlockall)'))
+        rt = declare_realtime(boot, priority=80, cpus=[1], lock_memory=True,
+                              what='the executor thread')
         boot.declare_parameter('state_margin', 0.1, ParameterDescriptor(
             description='rad beyond the joint range (URDF hard stops) a measured q is refused'))
         boot.declare_parameter('state_speed_factor', 2.0, ParameterDescriptor(
@@ -421,9 +417,6 @@ def _bootstrap_parameters(args, overrides):
         controller = boot.get_parameter('controller').value
         gains_file = boot.get_parameter('gains_file').value or None
         mode = boot.get_parameter('mode').value
-        rt = {'priority': int(boot.get_parameter('rt_priority').value),
-              'cpus': [int(c) for c in boot.get_parameter('cpus').value],
-              'lock_memory': bool(boot.get_parameter('lock_memory').value)}
         gate = {'margin': float(boot.get_parameter('state_margin').value),
                 'speed_factor': float(boot.get_parameter('state_speed_factor').value),
                 'max_skip': float(boot.get_parameter('max_state_skip').value)}
@@ -439,8 +432,6 @@ def _bootstrap_parameters(args, overrides):
     if controller not in controller_names():
         raise ValueError(f'parameter controller: unknown {controller!r}; choose from '
                          f'{", ".join(controller_names())}')
-    if not 0 <= rt['priority'] <= 99:
-        raise ValueError(f'parameter rt_priority: expected 0..99, got {rt["priority"]}')
     for name, key in (('state_margin', 'margin'), ('state_speed_factor', 'speed_factor'),
                       ('max_state_skip', 'max_skip')):
         if not (math.isfinite(gate[key]) and gate[key] >= 0):

@@ -47,7 +47,7 @@ from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph import realtime
 from exo_graph.contract import STEP_NS
-from exo_graph.runtime import declare_scenario, ProcessExit, run_nodes
+from exo_graph.runtime import declare_realtime, declare_scenario, ProcessExit, run_nodes
 from exo_graph.stamps import stamp_ns_of
 from exo_graph.throttle import shorten, Throttle
 
@@ -76,16 +76,9 @@ class GaitNode(Node):
         self.declare_parameter('mode', 'lockstep', d(
             description="the simulator's stepping mode: lockstep | realtime (in realtime the "
                         'process asks for rt_priority and cpus)'))
-        self.declare_parameter('rt_priority', 70, d(
-            description='realtime mode: SCHED_FIFO priority of the process (0: none)'))
-        self.declare_parameter('cpus', [1], d(
-            description='realtime mode: CPUs the process may run on ([]: any)'))
+        self.rt = declare_realtime(self, priority=70, cpus=[1], what='the executor thread')
         self.stepping_mode = self.get_parameter('mode').value
         graph_qos.joint_states_qos(self.stepping_mode)  # a bad mode: one line, exit 2
-        self.rt = {'priority': int(self.get_parameter('rt_priority').value),
-                   'cpus': [int(c) for c in self.get_parameter('cpus').value]}
-        if not 0 <= self.rt['priority'] <= 99:
-            raise ValueError(f'parameter rt_priority: expected 0..99, got {self.rt["priority"]}')
         self.chunk_steps = int(self.get_parameter('chunk_steps').value)
         self.lookahead = int(self.get_parameter('lookahead_chunks').value)
         if self.chunk_steps < 1 or self.lookahead < 1:

@@ -67,6 +67,52 @@ def declare_scenario(node, what: str):
         raise ValueError(f'parameter scenario: {exc}') from None
 
 
+def declare_realtime(node, *, priority: int, cpus: Sequence[int], what: str,
+                     lock_memory: Optional[bool] = None) -> dict:
+    """
+    Declare a node's realtime-mode parameters and return them as keywords of realtime.apply.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node (parameters ``rt_priority``, ``cpus`` and, unless ``lock_memory`` is None,
+        ``lock_memory``).
+    priority : int
+        Default SCHED_FIFO priority (0: none).
+    cpus : sequence of int
+        Default CPUs.
+    what : str
+        What the settings apply to (``'the stepping thread'``), for the descriptions.
+    lock_memory : bool, optional
+        Default of ``lock_memory``; None: no such parameter.
+
+    Returns
+    -------
+    dict
+        ``priority``, ``cpus`` (and ``lock_memory``), for :func:`exo_graph.realtime.apply`.
+
+    Raises
+    ------
+    ValueError
+        For a priority outside 0..99 (one line naming the parameter).
+
+    """
+    from rcl_interfaces.msg import ParameterDescriptor
+    node.declare_parameter('rt_priority', int(priority), ParameterDescriptor(
+        description=f'realtime mode: SCHED_FIFO priority of {what} (0: none)'))
+    node.declare_parameter('cpus', [int(c) for c in cpus], ParameterDescriptor(
+        description=f'realtime mode: CPUs {what} may run on ([]: any)'))
+    out = {'priority': int(node.get_parameter('rt_priority').value),
+           'cpus': [int(c) for c in node.get_parameter('cpus').value]}
+    if not 0 <= out['priority'] <= 99:
+        raise ValueError(f'parameter rt_priority: expected 0..99, got {out["priority"]}')
+    if lock_memory is not None:
+        node.declare_parameter('lock_memory', bool(lock_memory), ParameterDescriptor(
+            description='realtime mode: lock the process memory (mlockall)'))
+        out['lock_memory'] = bool(node.get_parameter('lock_memory').value)
+    return out
+
+
 def _ros_args(argv: Sequence[str]) -> List[List[str]]:
     """Return the ``--ros-args ... [--]`` sections of ``argv``."""
     sections, current = [], None

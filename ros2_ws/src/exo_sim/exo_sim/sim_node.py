@@ -76,7 +76,8 @@ from exo_graph import qos as graph_qos
 from exo_graph import realtime
 from exo_graph.codecs import decode_effort_command, encode_clock, JointStateCodec
 from exo_graph.contract import STEP_NS, STEPPING_MODES as MODES
-from exo_graph.runtime import declare_scenario, missing_controllers, ProcessExit, run_nodes
+from exo_graph.runtime import (declare_realtime, declare_scenario, missing_controllers,
+                               ProcessExit, run_nodes)
 from exo_graph.throttle import shorten, Throttle
 from exo_sim.messages import JOINT_STATES_FRAME, time_msg
 from exo_sim.noise import MeasurementNoise
@@ -165,17 +166,8 @@ class SimNode(Node):
         self.start_timeout = _float_param(self, 'start_timeout', 60.0,
                                           'wall s to wait for discovery, the first reference '
                                           'and (realtime) the answers to state 0; then exit 1')
-        self.declare_parameter('rt_priority', 90, d(
-            description='realtime: SCHED_FIFO priority of the stepping thread (0: none)'))
-        self.declare_parameter('cpus', [0], d(
-            description='realtime: CPUs the stepping thread may run on ([]: any)'))
-        self.declare_parameter('lock_memory', True, d(
-            description='realtime: lock the process memory (mlockall)'))
-        self.rt = {'priority': int(self.get_parameter('rt_priority').value),
-                   'cpus': [int(c) for c in self.get_parameter('cpus').value],
-                   'lock_memory': bool(self.get_parameter('lock_memory').value)}
-        if not 0 <= self.rt['priority'] <= 99:
-            raise ValueError(f'parameter rt_priority: expected 0..99, got {self.rt["priority"]}')
+        self.rt = declare_realtime(self, priority=90, cpus=[0], lock_memory=True,
+                                   what='the stepping thread (its other threads: 5 less)')
         self.declare_parameter('stats_file', '', d(
             description='realtime: write the counters and the lateness / command-age '
                         'histograms to this JSON file at the end'))
