@@ -135,10 +135,11 @@ def _kill_during_the_run(domain, target, *args):
 
 
 @pytest.mark.parametrize('target, args', [
+    ('sim_node', ()),
     ('gait_node', ()),
     ('mfanftsmc_node', ()),
     ('recorder', ('record:=true',)),
-], ids=['gait_node', 'controller', 'recorder'])
+], ids=['simulator', 'gait_node', 'controller', 'recorder'])
 def test_sigkill_of_a_required_process_ends_the_launch_with_137(ros_domain_id, tmp_path,
                                                                 target, args):
     if 'record:=true' in args:
@@ -162,3 +163,26 @@ def test_sigkill_of_one_separate_controller_ends_the_launch(ros_domain_id):
     assert code == 137, out
     assert elapsed < END_WITHIN_S, out
     _assert_stopped_cleanly(out, pids, failed=victim)
+
+
+def test_a_refused_bag_path_ends_the_launch_with_exit_2(ros_domain_id, tmp_path):
+    """``record:=true bag:=<existing>``: the recorder refuses, and the whole launch ends."""
+    existing = tmp_path / 'existing'
+    existing.mkdir()
+    (existing / 'something').write_text('keep me')
+    started = time.monotonic()
+    graph = launch('record:=true', f'bag:={existing}')
+    try:
+        code = graph.wait(timeout=START_FAILURE_WITHIN_S)
+    finally:
+        graph.kill_group()
+    elapsed = time.monotonic() - started
+    out = graph.output
+    print(f'refused bag path: exit {code} after {elapsed:.2f} s')
+    assert code == 2, out
+    assert re.search(rf'recorder: {re.escape(str(existing))}: output already exists', out), out
+    assert out.splitlines()[-1].startswith('[ERROR] [launch]: exit code 2: required '
+                                           'process[recorder-'), out
+    assert (existing / 'something').read_text() == 'keep me'      # nothing lost
+    _assert_stopped_cleanly(out, _pids(out), failed=next(n for n in _pids(out)
+                                                         if n.startswith('recorder')))
