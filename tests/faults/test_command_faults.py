@@ -61,7 +61,7 @@ def _publish_until(obs, graph, msg, pattern, qos=graph_qos.EFFORT_COMMAND_REALTI
             return re.search(pattern, graph.output) is not None
         obs.wait_until(logged, what=f'{pattern!r} in the graph log')
     finally:
-        obs.node.destroy_publisher(pub)
+        obs.destroy_publisher(pub)
 
 
 @pytest.fixture(scope='module')
@@ -102,7 +102,7 @@ def test_second_publisher_is_named_and_its_joint_gets_safe_torque_off(realtime_g
         obs.wait_until(lambda: int(_status(obs).get(f'safe_torque_off_steps/{KNEE}', 0)) >
                        start + 100, what='safe torque off on the knee counted')
     finally:
-        obs.node.destroy_publisher(pub)
+        obs.destroy_publisher(pub)
     graph.wait_for_line(r'/left_knee_fe/effort_command: only its owner publishes again')
 
 

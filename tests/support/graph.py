@@ -34,13 +34,36 @@ class Observer:
         self.executor.add_node(self.node)
         self.messages = defaultdict(list)
         self.lock = threading.Lock()
+        self._pending = []               # work for the spin thread, between two waits
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
     def _spin(self):
         while not self._stop.is_set() and self.context.ok():
+            with self.lock:
+                pending, self._pending = self._pending, []
+            for work in pending:
+                work()
             self.executor.spin_once(timeout_sec=0.05)
+
+    def destroy_publisher(self, pub, timeout=30.0):
+        """
+        Destroy ``pub`` in the spin thread, between two waits, and wait until it is done.
+
+        Destroying it from the test's thread while the executor waits on its event handlers
+        races with the wait (rclpy: "cannot use Destroyable because destruction was requested")
+        and kills the spin thread.
+        """
+        done = threading.Event()
+
+        def work():
+            self.node.destroy_publisher(pub)
+            done.set()
+        with self.lock:
+            self._pending.append(work)
+        if not done.wait(timeout):
+            raise AssertionError('the observer did not destroy its publisher')
 
     def record(self, topic, msg_type, qos, raw=False):
         def cb(msg):
