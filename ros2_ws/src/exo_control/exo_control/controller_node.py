@@ -139,6 +139,7 @@ class JointControllerNode(Node):
         self._state_index = {}
         self._throttle = Throttle(_LOG_THROTTLE_S)
         self.commands_sent = 0
+        self._record: Optional[StepRecord] = None
         #: the newest state stamp the process has received (set by its StateFanout)
         self.now_ns = 0
         self._cmd_codec = EffortCommandCodec(joint)
@@ -171,12 +172,16 @@ class JointControllerNode(Node):
         if self._pending is not None:
             pending, self._pending = self._pending, None
             self.on_state(pending)
+            self.flush_state()
 
     def on_state(self, msg) -> None:
         """
         Answer one ``/joint_states`` sample (a :class:`exo_graph.codecs.JointStateView`).
 
-        Called by the process's :class:`StateFanout` for every sample it accepts.
+        Called by the process's :class:`StateFanout` for every sample it accepts. The command
+        is published at once; the step record waits for :meth:`flush_state`, so that the
+        process publishes every joint's command before any controller state (the simulator
+        waits for the commands only).
         """
         self._pending = None
         stamp = msg.stamp_ns
@@ -215,10 +220,17 @@ class JointControllerNode(Node):
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, stamp: int, rec: StepRecord) -> None:
-        # the command first: the simulator waits for it; the record is for the recorder
+        # the command now: the simulator waits for it; the record later (flush_state)
         self.cmd_pub.publish(self._cmd_codec.encode(stamp, rec.tau))
-        self.state_pub.publish(self._state_codec.encode(rec))
+        self._record = rec
         self.commands_sent += 1
+
+    def flush_state(self) -> None:
+        """Publish the step record of the last command, if not yet published."""
+        rec = self._record
+        if rec is not None:
+            self._record = None
+            self.state_pub.publish(self._state_codec.encode(rec))
 
     def _zero(self, stamp: int, decision: Zero) -> None:
         if decision.new:
@@ -291,9 +303,12 @@ class StateFanout:
         self._last_data = data
         self.samples += 1
         now = msg.stamp_ns
-        for node in self.nodes:
+        nodes = self.nodes
+        for node in nodes:
             node.now_ns = now
             node.on_state(msg)
+        for node in nodes:  # off the critical path: after every command of the process
+            node.flush_state()
 
 
 def state_gate(joints: Sequence[str], *, mode: str, margin: float, speed_factor: float,

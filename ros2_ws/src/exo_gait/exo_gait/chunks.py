@@ -64,6 +64,7 @@ class ReferenceBuffer:
     def __init__(self, keep: int = 64):
         self._chunks: Deque[Chunk] = deque(maxlen=keep)
         self.received = 0
+        self._hit = None  # (start_ns, end_ns, step_ns, chunk) of the last lookup
 
     def add(self, chunk: Chunk) -> None:
         """Add a chunk (a chunk starting where an older one did replaces it from there on)."""
@@ -71,6 +72,7 @@ class ReferenceBuffer:
             self._chunks.pop()
         self._chunks.append(chunk)
         self.received += 1
+        self._hit = None
 
     @property
     def empty(self) -> bool:
@@ -86,9 +88,16 @@ class ReferenceBuffer:
         return self._find(stamp_ns) is not None
 
     def _find(self, stamp_ns: int):
+        hit = self._hit  # consecutive lookups fall into the same chunk: no search
+        if hit is not None and hit[0] <= stamp_ns < hit[1]:
+            offset = stamp_ns - hit[0]
+            if offset % hit[2]:
+                return None
+            return hit[3], offset // hit[2]
         for chunk in reversed(self._chunks):
             if chunk.start_ns <= stamp_ns < chunk.end_ns:
                 offset = stamp_ns - chunk.start_ns
+                self._hit = (chunk.start_ns, chunk.end_ns, chunk.step_ns, chunk)
                 if offset % chunk.step_ns:
                     return None
                 return chunk, offset // chunk.step_ns
@@ -113,6 +122,7 @@ class ReferenceBuffer:
         """Forget chunks that end at or before ``stamp_ns``."""
         while self._chunks and self._chunks[0].end_ns <= stamp_ns:
             self._chunks.popleft()
+        self._hit = None
 
 
 def chunk_from_reference(reference, start_ns: int, step_ns: int, count: int,
