@@ -454,7 +454,7 @@ def test_recorder_starved_through_the_end_still_gets_every_step(tmp_path, ros_do
     assert code == 0, run.output[-5000:]
     with open_bag(out) as reader:
         counts = {name: t.count for name, t in reader.topics.items()}
-    assert counts.get(contract.JOINT_STATES_TOPIC) == steps, counts
+    assert counts.get(contract.JOINT_STATES_TOPIC) == steps, (counts, run.output[-6000:])
 
 
 # -------------------------------------------------------------------------------------------

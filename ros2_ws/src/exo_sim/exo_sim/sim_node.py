@@ -172,7 +172,7 @@ class SimNode(Node):
             description='realtime: write the counters and the lateness / command-age '
                         'histograms to this JSON file at the end'))
         self.stats_file = self.get_parameter('stats_file').value
-        self.ack_timeout = _float_param(self, 'ack_timeout', 5.0,
+        self.ack_timeout = _float_param(self, 'ack_timeout', 10.0,
                                         'wall s the simulator may wait at the end (beyond '
                                         'end_linger) until every reader (a recorder) has '
                                         'acknowledged its last states')
