@@ -25,7 +25,7 @@ The gait node: look-ahead reference chunks on /gait/reference, the intention-dri
   reliable keep-last 1 (:data:`exo_graph.qos.CLOCK_LATEST_QOS`: only the newest time matters,
   so a slow node never works through a backlog), and needs no ``use_sim_time`` (default false:
   no time-source subscription beside its own). ``mode:=realtime`` also asks for ``rt_priority``
-  (SCHED_FIFO 70) and ``cpus`` ([1], beside the controllers) for its executor thread: the
+  (SCHED_FIFO 85, above the controllers) and ``cpus`` ([1], beside the controllers) for its executor thread: the
   reference generator is part of the 1 kHz loop, and a starved one lets the reference run out.
 """
 
@@ -76,7 +76,7 @@ class GaitNode(Node):
         self.declare_parameter('mode', 'lockstep', d(
             description="the simulator's stepping mode: lockstep | realtime (in realtime the "
                         'process asks for rt_priority and cpus)'))
-        self.rt = declare_realtime(self, priority=70, cpus=[1], what='the executor thread')
+        self.rt = declare_realtime(self, priority=85, cpus=[1], what='the executor thread')
         self.stepping_mode = self.get_parameter('mode').value
         graph_qos.joint_states_qos(self.stepping_mode)  # a bad mode: one line, exit 2
         self.chunk_steps = int(self.get_parameter('chunk_steps').value)
