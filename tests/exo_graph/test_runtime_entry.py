@@ -70,3 +70,29 @@ def test_without_run_entry_a_stale_flag_does_not_stop_a_new_run(restore_signals)
         exits.append(exit_)
         return []
     assert runtime.run_nodes(build, ['prog']) == 7
+
+
+def test_the_teardown_watchdog_exits_with_the_code_even_when_the_gil_is_held():
+    """A native timer ends a process stuck in a GIL-holding loop with the run's exit code."""
+    import subprocess
+    code = textwrap.dedent('''
+        from exo_graph import runtime
+        runtime.TEARDOWN_TIMEOUT_S = 0.2
+        runtime._teardown_watchdog(7)
+        while True:        # holds the GIL: no Python thread could run
+            pass
+    ''')
+    done = subprocess.run([sys.executable, '-c', code], timeout=30)
+    assert done.returncode == 7
+
+
+def test_a_cancelled_watchdog_does_not_fire():
+    import subprocess
+    code = textwrap.dedent('''
+        import time
+        from exo_graph import runtime
+        runtime.TEARDOWN_TIMEOUT_S = 0.2
+        runtime._teardown_watchdog(7).cancel()
+        time.sleep(0.5)
+    ''')
+    assert subprocess.run([sys.executable, '-c', code], timeout=30).returncode == 0

@@ -520,7 +520,7 @@ def build_nodes(args, exit_: ProcessExit):
 
 
 #: Wall s the controller process may wait at shutdown for its last messages' acknowledgements.
-ACK_TIMEOUT_S = 3.0
+ACK_TIMEOUT_S = 2.0
 
 
 def _flush(nodes) -> None:
