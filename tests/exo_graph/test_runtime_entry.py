@@ -50,15 +50,37 @@ def test_without_a_signal_main_runs_with_its_args(tmp_path, monkeypatch, restore
     assert runtime.run_entry('quick_node:main', ['a', 'b', 'c']) == 3
 
 
-def test_a_signal_before_the_loop_is_seen_by_run_nodes(restore_signals):
-    """After run_entry, run_nodes uses the same flag: an earlier signal stops it at once."""
-    built = []
+def test_a_signal_before_the_loop_is_seen_by_run_nodes(restore_signals, monkeypatch):
+    """
+    After run_entry, run_nodes uses the same flag: an earlier signal stops it at once.
+
+    An executable then ends through _end_process with the run's code (here recorded instead:
+    it would end the test process).
+    """
+    built, ended = [], []
+    monkeypatch.setattr(runtime, '_end_process', ended.append)
     runtime._ENTRY['deferred'] = True
     signal.signal(signal.SIGINT, runtime._on_stop_signal)
     os.kill(os.getpid(), signal.SIGINT)
     assert runtime._STOP.is_set()
     assert runtime.run_nodes(lambda args, exit_: built.append(1) or [], ['prog']) == 0
-    assert built == [1]
+    assert built == [1] and ended == [0]
+
+
+def test_an_executable_ends_with_its_code_without_destroying_its_nodes():
+    """A node executable's process ends in _end_process, with the code its node requested."""
+    import subprocess
+    code = textwrap.dedent('''
+        from exo_graph import runtime
+
+        def build(args, exit_):
+            exit_.request(5)
+            return []
+        runtime._ENTRY['deferred'] = True
+        runtime.run_nodes(build, ['prog'])
+        raise SystemExit('not reached: run_nodes returned')
+    ''')
+    assert subprocess.run([sys.executable, '-c', code], timeout=60).returncode == 5
 
 
 def test_without_run_entry_a_stale_flag_does_not_stop_a_new_run(restore_signals):
@@ -70,29 +92,3 @@ def test_without_run_entry_a_stale_flag_does_not_stop_a_new_run(restore_signals)
         exits.append(exit_)
         return []
     assert runtime.run_nodes(build, ['prog']) == 7
-
-
-def test_the_teardown_watchdog_exits_with_the_code_even_when_the_gil_is_held():
-    """A native timer ends a process stuck in a GIL-holding loop with the run's exit code."""
-    import subprocess
-    code = textwrap.dedent('''
-        from exo_graph import runtime
-        runtime.TEARDOWN_TIMEOUT_S = 0.2
-        runtime._teardown_watchdog(7)
-        while True:        # holds the GIL: no Python thread could run
-            pass
-    ''')
-    done = subprocess.run([sys.executable, '-c', code], timeout=30)
-    assert done.returncode == 7
-
-
-def test_a_cancelled_watchdog_does_not_fire():
-    import subprocess
-    code = textwrap.dedent('''
-        import time
-        from exo_graph import runtime
-        runtime.TEARDOWN_TIMEOUT_S = 0.2
-        runtime._teardown_watchdog(7).cancel()
-        time.sleep(0.5)
-    ''')
-    assert subprocess.run([sys.executable, '-c', code], timeout=30).returncode == 0

@@ -164,15 +164,6 @@ def sim_time_overrides(argv: Optional[Sequence[str]]):
 #: How long one executor wait may block before the loop checks for shutdown, s.
 SPIN_TIMEOUT_S = 0.1
 
-#: Longest teardown (destroying the nodes, shutting rclpy down) before the process just exits
-#: with its code, s. rmw_fastrtps can deadlock in the participant's destruction: gdb of a
-#: controller process that never ended after SIGINT showed the main thread in
-#: ``rmw_destroy_node`` -> ``destroy_participant`` -> ``DomainParticipant::set_listener``
-#: waiting for a listener callback that itself waited for a mutex, in a Fast DDS thread handling
-#: a reader removal (``PDP::removeReaderProxyData`` -> ``onReaderDiscovery``): other processes
-#: of the graph were shutting down at the same moment.
-TEARDOWN_TIMEOUT_S = 2.0
-
 #: Set by SIGINT/SIGTERM from the moment :func:`run_entry` starts (the imports included).
 _STOP = threading.Event()
 #: Whether :func:`run_entry` installed the early handlers (so run_nodes keeps _STOP as it is).
@@ -224,70 +215,24 @@ class ProcessExit:
             self.code = int(code)
 
 
-class _NativeExitTimer:
+def _end_process(code: int) -> None:
     """
-    A one-shot timer that calls ``_exit(code)`` from a libc thread: it needs no GIL.
+    End a node executable with ``code`` without destroying its nodes.
 
-    The teardown it guards can hang inside a C call that holds the GIL (rmw_fastrtps'
-    participant destruction), where no Python thread (``threading.Timer``) would ever run.
-    POSIX ``timer_create`` with ``SIGEV_THREAD`` calls the notify function with the timer's
-    value in a thread of its own; the function is libc's ``_exit`` and the value the code.
+    Destroying the last node destroys the process's DDS participant, and rmw_fastrtps can
+    deadlock there: gdb of a controller process that never ended after SIGINT (about 1 in 8
+    separate-layout shutdowns) showed the main thread, holding the GIL, in ``rcl_node_fini`` ->
+    ``destroy_participant`` -> ``DomainParticipant::set_listener``, waiting for a listener
+    callback blocked on a mutex in a Fast DDS thread handling a reader removal
+    (``PDP::removeReaderProxyData`` -> ``onReaderDiscovery``) while the graph's other processes
+    shut down; and once a gait node died of SIGSEGV in its teardown. The executor is shut down
+    and the files are flushed; the operating system frees the rest, and the other participants
+    see this one go (shared-memory watchdog, lease).
     """
-
-    _SIGEV_THREAD = 2
-    _CLOCK_MONOTONIC = 1
-
-    def __init__(self, seconds: float, code: int):
-        import ctypes
-
-        class _Timespec(ctypes.Structure):
-            _fields_ = [('tv_sec', ctypes.c_long), ('tv_nsec', ctypes.c_long)]
-
-        class _Itimerspec(ctypes.Structure):
-            _fields_ = [('it_interval', _Timespec), ('it_value', _Timespec)]
-
-        class _Sigevent(ctypes.Structure):  # glibc's struct sigevent (64 bytes)
-            _fields_ = [('value', ctypes.c_void_p), ('signo', ctypes.c_int),
-                        ('notify', ctypes.c_int), ('function', ctypes.c_void_p),
-                        ('attributes', ctypes.c_void_p), ('pad', ctypes.c_char * 32)]
-
-        self._libc = libc = ctypes.CDLL(None, use_errno=True)
-        event = _Sigevent()
-        event.value = int(code) & 0xFF
-        event.notify = self._SIGEV_THREAD
-        event.function = ctypes.cast(libc._exit, ctypes.c_void_p).value
-        self._id = ctypes.c_void_p()
-        if libc.timer_create(self._CLOCK_MONOTONIC, ctypes.byref(event),
-                             ctypes.byref(self._id)) != 0:
-            raise OSError(ctypes.get_errno(), 'timer_create')
-        whole = int(seconds)
-        spec = _Itimerspec(_Timespec(0, 0), _Timespec(whole, int((seconds - whole) * 1e9)))
-        if libc.timer_settime(self._id, 0, ctypes.byref(spec), None) != 0:
-            libc.timer_delete(self._id)
-            raise OSError(ctypes.get_errno(), 'timer_settime')
-
-    def cancel(self) -> None:
-        """Disarm the timer."""
-        self._libc.timer_delete(self._id)
-
-
-def _teardown_watchdog(code: int):
-    """
-    Start a timer that ends the process with ``code`` if the teardown takes too long.
-
-    The caller cancels it when the teardown is done. The timer is native
-    (:class:`_NativeExitTimer`); where POSIX timers are missing, a Python thread does the same
-    for a teardown that releases the GIL.
-    """
-    try:
-        return _NativeExitTimer(TEARDOWN_TIMEOUT_S, code)
-    except (OSError, AttributeError):
-        import os
-
-        timer = threading.Timer(TEARDOWN_TIMEOUT_S, lambda: os._exit(code))
-        timer.daemon = True
-        timer.start()
-        return timer
+    import os
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
@@ -319,7 +264,6 @@ def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
     code = 0
     nodes: list = []
     exit_ = ProcessExit()
-    watchdog = None
     # SIGINT/SIGTERM only set a flag (checked between executor waits); the context is shut
     # down by us afterwards. rclpy's own handler shuts the context down at any moment, and a
     # signal during start-up then leaves rclpy 7.1.6 hanging (EventsExecutor.spin_once never
@@ -350,22 +294,20 @@ def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
         code = exit_.code if exit_.code is not None else 0
         if on_shutdown is not None:
             on_shutdown(nodes)
-        watchdog = _teardown_watchdog(code)
         for node in nodes:
             executor.remove_node(node)
         executor.shutdown()
     except KeyboardInterrupt:
         pass
     finally:
-        if watchdog is None:
-            watchdog = _teardown_watchdog(code)
+        if _ENTRY['deferred']:
+            _end_process(code)
         for node in nodes:
             try:
                 node.destroy_node()
             except Exception:  # noqa: BLE001 - best effort at teardown
                 pass
         rclpy.try_shutdown()
-        watchdog.cancel()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return code
