@@ -44,7 +44,8 @@ def test_stopped_controller_is_an_overload_and_the_run_exits_3(ros_domain_id):
     sim, gait, ctl = procs
     try:
         sim.wait_for_line(r'the 1 kHz schedule starts')
-        obs.wait_until(lambda: obs.get(knee), what='a first knee command')
+        obs.wait_until(lambda: obs.get(knee) and obs.get(contract.JOINT_STATES_TOPIC),
+                       what='a first knee command and a first state')
         ctl.signal(signal.SIGSTOP)
         sim.wait_for_line(r'realtime overload: safe torque off on \d+ of the last \d+ steps')
         stopped_at = _stamp(obs.get(contract.JOINT_STATES_TOPIC)[-1])
