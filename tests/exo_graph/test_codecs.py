@@ -19,8 +19,8 @@ import pytest
 from exo_graph import codecs
 from exo_graph.codecs import (decode_clock, decode_effort_command, decode_float64_multi_array,
                               decode_joint_state, EffortCommandCodec, encode_clock,
-                              Float64MultiArrayCodec, JointStateCodec, JointStateDecoder,
-                              JointStateView)
+                              decode_joint_trajectory, Float64MultiArrayCodec, JointStateCodec,
+                              JointStateDecoder, JointStateView)
 
 rclpy = pytest.importorskip('rclpy')
 from builtin_interfaces.msg import Time  # noqa: E402
@@ -28,6 +28,7 @@ from rclpy.serialization import deserialize_message, serialize_message  # noqa: 
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
 
 from exo_bag.cdr import cdr_plan, normalized  # noqa: E402
 from exo_control.laws import FIELDS, StepRecord  # noqa: E402
@@ -37,7 +38,7 @@ from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS  # noqa: E402
 from exo_graph.stamps import time_msg  # noqa: E402
 from exo_sim.messages import clock_msg, JOINT_STATES_FRAME, joint_state_msg  # noqa: E402
 
-PLANS = {cls: cdr_plan(cls) for cls in (JointState, Float64MultiArray, Clock)}
+PLANS = {cls: cdr_plan(cls) for cls in (JointState, Float64MultiArray, Clock, JointTrajectory)}
 
 NS = 1_000_000_000
 STAMP_MIN = -2 ** 31 * NS
@@ -420,6 +421,67 @@ def test_clock_encode_is_the_wire_bytes():
 
 
 # ------------------------------------------------------------------------------------------
+# JointTrajectory (decode only: the /gait/reference chunks)
+
+
+def trajectory(rng: random.Random, names, points, frame_id=''):
+    msg = JointTrajectory()
+    msg.header.stamp = time_msg(random_stamp(rng))
+    msg.header.frame_id = frame_id
+    msg.joint_names = list(names)
+    for i in range(points):
+        pt = JointTrajectoryPoint()
+        width = len(names) if rng.random() < 0.7 else rng.randint(0, 4)
+        pt.positions = [random_double(rng) for _ in range(width)]
+        pt.velocities = [random_double(rng) for _ in range(width if rng.random() < 0.8 else 0)]
+        pt.accelerations = [random_double(rng) for _ in range(rng.choice((0, 1, width)))]
+        pt.effort = [random_double(rng) for _ in range(rng.choice((0, 0, 3)))]
+        pt.time_from_start.sec = rng.randint(-2 ** 31, 2 ** 31 - 1) if rng.random() < 0.2 \
+            else i // 1000
+        pt.time_from_start.nanosec = rng.randint(0, NS - 1)
+        msg.points.append(pt)
+    return msg
+
+
+def assert_trajectory_view(view, msg):
+    assert view.stamp_ns == msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+    assert view.frame_id == msg.header.frame_id
+    assert view.joint_names == tuple(msg.joint_names)
+    assert len(view.points) == len(msg.points)
+    for got, pt in zip(view.points, msg.points):
+        for field in ('positions', 'velocities', 'accelerations', 'effort'):
+            assert isinstance(getattr(got, field), tuple)
+            assert bits(getattr(got, field)) == bits(list(getattr(pt, field))), field
+        assert got.time_from_start_ns == \
+            pt.time_from_start.sec * NS + pt.time_from_start.nanosec
+
+
+@pytest.mark.parametrize('names', sorted(NAME_SETS))
+def test_decode_joint_trajectory_of_wire_and_rclpy_bytes(names):
+    rng = random.Random(names)
+    for points in (0, 1, 2, 20, 37):
+        for frame_id in ('', 'a', 'dh_base'):
+            msg = trajectory(rng, NAME_SETS[names], points, frame_id)
+            assert_trajectory_view(decode_joint_trajectory(wire(msg)), msg)
+            raw = serialize_message(msg)
+            assert_trajectory_view(decode_joint_trajectory(raw), msg)
+            assert_trajectory_view(decode_joint_trajectory(bytearray(raw) + b'junk'), msg)
+
+
+def test_decode_joint_trajectory_of_a_gait_chunk():
+    from exo_gait.chunks import Chunk
+    from exo_gait.messages import chunk_to_msg
+    rows = tuple(tuple(0.1 * i + 0.01 * j for j in range(10)) for i in range(20))
+    chunk = Chunk(1_234_000_000, 1_000_000, tuple(ACTUATED_JOINTS), rows, rows[::-1], rows)
+    view = decode_joint_trajectory(wire(chunk_to_msg(chunk)))
+    assert view.stamp_ns == chunk.start_ns and view.joint_names == chunk.joint_names
+    assert tuple(p.positions for p in view.points) == rows
+    assert tuple(p.velocities for p in view.points) == rows[::-1]
+    assert [p.time_from_start_ns for p in view.points] == [i * 1_000_000 for i in range(20)]
+    assert all(p.effort == () for p in view.points)
+
+
+# ------------------------------------------------------------------------------------------
 # malformed input
 
 
@@ -428,7 +490,7 @@ def all_decoders():
     return {'decode_joint_state': decode_joint_state, 'JointStateDecoder': cached.decode,
             'decode_effort_command': decode_effort_command,
             'decode_float64_multi_array': decode_float64_multi_array,
-            'decode_clock': decode_clock}
+            'decode_clock': decode_clock, 'decode_joint_trajectory': decode_joint_trajectory}
 
 
 def wire_examples():
@@ -443,6 +505,7 @@ def wire_examples():
                                   wire(effort_command_msg(3, 'abcde', 1.0))],
         'decode_float64_multi_array': [controller_state_codec().encode([1.0] * 11)],
         'decode_clock': [encode_clock(5)],
+        'decode_joint_trajectory': [wire(trajectory(random.Random(7), ['ab', 'cde'], 3, 'f'))],
     }
 
 

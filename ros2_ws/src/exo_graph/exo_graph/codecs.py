@@ -24,6 +24,8 @@ seen the names before is one ``struct.unpack_from``.
 * ``std_msgs/msg/Float64MultiArray`` with one dimension (controller_state):
   :class:`Float64MultiArrayCodec`, :func:`decode_float64_multi_array`.
 * ``rosgraph_msgs/msg/Clock``: :func:`encode_clock`, :func:`decode_clock`.
+* ``trajectory_msgs/msg/JointTrajectory`` (the /gait/reference chunks):
+  :func:`decode_joint_trajectory`.
 
 Stamps are integer nanoseconds: ``sec * 10**9 + nanosec`` of the ``builtin_interfaces/Time``
 (``sec`` is an int32, so a stamp may be negative), split on encoding as
@@ -47,6 +49,7 @@ __all__ = [
     'decode_joint_state', 'EffortCommandCodec', 'decode_effort_command',
     'MultiArrayDimensionView', 'Float64MultiArrayView', 'Float64MultiArrayCodec',
     'decode_float64_multi_array', 'encode_clock', 'decode_clock',
+    'JointTrajectoryPointView', 'JointTrajectoryView', 'decode_joint_trajectory',
 ]
 
 #: Encapsulation header of little-endian plain CDR (XCDR1), options 0, as Fast DDS sends it.
@@ -879,3 +882,95 @@ def decode_clock(data) -> int:
         if enc == _ENC:
             return sec * _NS + nanosec
     return _Reader(_as_bytes(data), 'Clock').stamp()
+
+
+# ---------------------------------------------------------------------------------------------
+# trajectory_msgs/msg/JointTrajectory
+
+
+class JointTrajectoryPointView(NamedTuple):
+    """
+    One decoded ``trajectory_msgs/msg/JointTrajectoryPoint``.
+
+    Attributes
+    ----------
+    positions, velocities, accelerations, effort : tuple of float
+        The four arrays, each of any length.
+    time_from_start_ns : int
+        ``time_from_start`` in integer nanoseconds (``sec * 10**9 + nanosec``).
+
+    """
+
+    positions: Tuple[float, ...]
+    velocities: Tuple[float, ...]
+    accelerations: Tuple[float, ...]
+    effort: Tuple[float, ...]
+    time_from_start_ns: int
+
+
+class JointTrajectoryView(NamedTuple):
+    """
+    The fields of a decoded ``trajectory_msgs/msg/JointTrajectory``.
+
+    Attributes
+    ----------
+    stamp_ns : int
+        ``header.stamp`` in integer nanoseconds.
+    frame_id : str
+        ``header.frame_id``.
+    joint_names : tuple of str
+    points : tuple of JointTrajectoryPointView
+
+    """
+
+    stamp_ns: int
+    frame_id: str
+    joint_names: Tuple[str, ...]
+    points: Tuple[JointTrajectoryPointView, ...]
+
+
+def decode_joint_trajectory(data) -> JointTrajectoryView:
+    """
+    Decode any ``trajectory_msgs/msg/JointTrajectory`` from CDR.
+
+    One decode replaces rclpy's conversion of the message to Python objects (a chunk of 20
+    points is about a thousand objects), which a process with a subscription per joint node
+    paid once per node.
+
+    Parameters
+    ----------
+    data : bytes-like
+        Serialized message. Bytes after the end of the message are ignored.
+
+    Returns
+    -------
+    JointTrajectoryView
+        The message's fields.
+
+    Raises
+    ------
+    ValueError
+        Malformed or truncated data (a count beyond the data, a string without its NUL or not
+        UTF-8).
+
+    """
+    r = _Reader(_as_bytes(data), 'JointTrajectory')
+    stamp_ns = r.stamp()
+    frame_id = r.string('header.frame_id')
+    names = r.strings('joint_names', r.count('joint_names', 5))
+    n = r.count('points', 24)  # four empty arrays and the duration
+    points = []
+    doubles = r.doubles
+    for i in range(n):
+        positions = doubles('points.positions')
+        velocities = doubles('points.velocities')
+        accelerations = doubles('points.accelerations')
+        effort = doubles('points.effort')
+        pos = r.pos = r.pos + (-r.pos % 4)
+        if pos + 8 > r.end:
+            raise r.truncated(8, 'points.time_from_start', i)
+        sec, nanosec = _I32_U32.unpack_from(r.data, pos)
+        r.pos = pos + 8
+        points.append(JointTrajectoryPointView(positions, velocities, accelerations, effort,
+                                               sec * _NS + nanosec))
+    return JointTrajectoryView(stamp_ns, frame_id, names, tuple(points))
