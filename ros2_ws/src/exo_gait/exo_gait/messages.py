@@ -12,6 +12,7 @@ from builtin_interfaces.msg import Duration
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from exo_gait.chunks import Chunk
+from exo_graph.codecs import decode_joint_trajectory
 from exo_graph.contract import STEP_NS
 from exo_graph.stamps import stamp_ns_of, time_msg
 
@@ -41,16 +42,34 @@ def chunk_to_msg(chunk: Chunk) -> JointTrajectory:
 def msg_to_chunk(msg: JointTrajectory) -> Chunk:
     """Read the chunk of a JointTrajectory (ValueError if points are not evenly spaced)."""
     points = msg.points
-    if len(points) == 0:
+    return _chunk(stamp_ns_of(msg.header.stamp), tuple(msg.joint_names),
+                  [pt.time_from_start.sec * 1_000_000_000 + pt.time_from_start.nanosec
+                   for pt in points],
+                  tuple(tuple(pt.positions) for pt in points),
+                  tuple(tuple(pt.velocities) for pt in points),
+                  tuple(tuple(pt.accelerations) for pt in points))
+
+
+def raw_to_chunk(data: bytes) -> Chunk:
+    """
+    Read the chunk of a serialized JointTrajectory (what a raw subscription takes).
+
+    :func:`exo_graph.codecs.decode_joint_trajectory`, then the checks of :func:`msg_to_chunk`
+    (ValueError for data that does not decode, and for points not evenly spaced).
+    """
+    view = decode_joint_trajectory(data)
+    points = view.points
+    return _chunk(view.stamp_ns, view.joint_names, [pt.time_from_start_ns for pt in points],
+                  tuple(pt.positions for pt in points), tuple(pt.velocities for pt in points),
+                  tuple(pt.accelerations for pt in points))
+
+
+def _chunk(start_ns: int, joint_names, offsets, positions, velocities, accelerations) -> Chunk:
+    if len(offsets) == 0:
         raise ValueError('reference chunk has no points')
-    offsets = [pt.time_from_start.sec * 1_000_000_000 + pt.time_from_start.nanosec
-               for pt in points]
     if offsets[0] != 0:
         raise ValueError('reference chunk: first point must have time_from_start 0')
     step = offsets[1] - offsets[0] if len(offsets) > 1 else STEP_NS
     if any(off != i * step for i, off in enumerate(offsets)):
         raise ValueError('reference chunk: points are not evenly spaced')
-    return Chunk(stamp_ns_of(msg.header.stamp), step, tuple(msg.joint_names),
-                 tuple(tuple(pt.positions) for pt in points),
-                 tuple(tuple(pt.velocities) for pt in points),
-                 tuple(tuple(pt.accelerations) for pt in points))
+    return Chunk(start_ns, step, joint_names, positions, velocities, accelerations)
