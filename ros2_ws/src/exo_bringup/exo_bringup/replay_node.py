@@ -79,18 +79,16 @@ class ReplayNode(Node):
         """
         Joints whose controller node is not discovered yet.
 
-        Each joint's node subscribes to the reference and publishes its command; the controller
-        process's one /joint_states subscription (on one of its nodes) must be matched too.
+        Each joint's node publishes its command; the controller process hosting it (told by the
+        DDS participant) must have its one /joint_states and its one /gait/reference
+        subscription matched too (they may be on another of its nodes).
         """
-        ref_subs = {i.node_name for i in
-                    self.get_subscriptions_info_by_topic(contract.REFERENCE_TOPIC)}
-        controllers, processes = missing_controllers(self, self.joints)
-        missing = [j for j in self.joints
-                   if contract.controller_node_name(j) not in ref_subs
-                   or self.cmd_subs[j].get_publisher_count() < 1]
+        controllers, processes = missing_controllers(
+            self, self.joints, (contract.JOINT_STATES_TOPIC, contract.REFERENCE_TOPIC))
+        missing = [j for j in self.joints if self.cmd_subs[j].get_publisher_count() < 1]
         if controllers or (not missing and (
                 self.state_pub.get_subscription_count() < processes
-                or self.ref_pub.get_subscription_count() < len(self.joints))):
+                or self.ref_pub.get_subscription_count() < processes)):
             return list(self.joints)
         return missing
 

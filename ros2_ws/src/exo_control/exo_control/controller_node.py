@@ -13,9 +13,10 @@ knowledge of any particular law of its own: it is an adapter between ROS and tho
 The hot path (what intra-process communication would give, with rclpy's Python message
 conversion taken out):
 
-* one raw ``/joint_states`` subscription per process (:class:`StateFanout`, on the process's
-  first joint node), decoded once with :mod:`exo_graph.codecs` and handed to every joint node of
-  the process; each node keeps its own name, parameters and publishers;
+* one raw ``/joint_states`` and one raw ``/gait/reference`` subscription per process
+  (:class:`InputFanout`, on the process's first joint node), each message decoded once with
+  :mod:`exo_graph.codecs` and handed to every joint node of the process; each node keeps its own
+  name, parameters and publishers;
 * the command and the controller state are encoded by precompiled codecs and published as
   serialized bytes (byte for byte what rclpy would send; tested);
 * the controllers are off ``/clock``: a node's time is the newest state's stamp (the state age
@@ -37,7 +38,7 @@ logs once what it is waiting for). A stale state (``max_state_age`` behind the n
 received), a NaN/inf input, or a reference that has run out make it command zero torque and log
 why (throttled); when the inputs are good again it resets its law and recovers. A sample the
 process's :class:`~exo_control.guard.StateGate` refuses (not the expected next stamp, or a
-physically impossible value) is answered by no node at all (:class:`StateFanout`).
+physically impossible value) is answered by no node at all (:class:`InputFanout`).
 
 Start-up checks: each law declares its own
 (:meth:`~exo_control.laws.JointController.startup_checks`, logged once per node: info when a
@@ -69,8 +70,8 @@ from exo_control.laws import controller_names, CONTROLLERS, FIELDS, make_control
 from exo_control.messages import CONTROLLER_STATE_LABEL
 from exo_description.model import ACTUATED_JOINTS
 from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
-from exo_gait.chunks import ReferenceBuffer
-from exo_gait.messages import msg_to_chunk
+from exo_gait.chunks import Chunk, ReferenceBuffer
+from exo_gait.messages import raw_to_chunk
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph import realtime
@@ -140,7 +141,7 @@ class JointControllerNode(Node):
         self._throttle = Throttle(_LOG_THROTTLE_S)
         self.commands_sent = 0
         self._record: Optional[StepRecord] = None
-        #: the newest state stamp the process has received (set by its StateFanout)
+        #: the newest state stamp the process has received (set by its InputFanout)
         self.now_ns = 0
         self._cmd_codec = EffortCommandCodec(joint)
         self._state_codec = Float64MultiArrayCodec(CONTROLLER_STATE_LABEL, len(FIELDS),
@@ -150,18 +151,16 @@ class JointControllerNode(Node):
         self.state_pub = self.create_publisher(Float64MultiArray,
                                                contract.controller_state_topic(joint),
                                                graph_qos.CONTROLLER_STATE_QOS)
-        self.create_subscription(JointTrajectory, contract.REFERENCE_TOPIC, self._on_reference,
-                                 graph_qos.REFERENCE_QOS)
         self.get_logger().info(f'{controller} controller for {joint} ready '
                                f'(gains: {self.law.gains})')
 
     # ------------------------------------------------------------------ inputs
-    def _on_reference(self, msg: JointTrajectory) -> None:
-        try:
-            chunk = msg_to_chunk(msg)
-        except ValueError as exc:
-            self._warn('bad_ref', f'ignoring a bad /gait/reference message: {exc}')
-            return
+    def on_chunk(self, chunk: Chunk) -> None:
+        """
+        Take one ``/gait/reference`` chunk (decoded once per process by :class:`InputFanout`).
+
+        A state that was waiting for the reference is answered now.
+        """
         if self._column is None or chunk.joint_names[self._column:self._column + 1] != \
                 (self.joint,):
             if self.joint not in chunk.joint_names:
@@ -178,7 +177,7 @@ class JointControllerNode(Node):
         """
         Answer one ``/joint_states`` sample (a :class:`exo_graph.codecs.JointStateView`).
 
-        Called by the process's :class:`StateFanout` for every sample it accepts. The command
+        Called by the process's :class:`InputFanout` for every sample it accepts. The command
         is published at once; the step record waits for :meth:`flush_state`, so that the
         process publishes every joint's command before any controller state (the simulator
         waits for the commands only).
@@ -244,24 +243,30 @@ class JointControllerNode(Node):
             self.get_logger().warning(line)
 
 
-class StateFanout:
+class InputFanout:
     """
-    The process's one ``/joint_states`` subscription, handed to each of its joint nodes.
+    The process's one ``/joint_states`` and one ``/gait/reference`` subscription, for all nodes.
 
     Parameters
     ----------
     nodes : sequence of JointControllerNode
-        The process's joint nodes; the subscription is created on the first one.
+        The process's joint nodes; the subscriptions are created on the first one.
     qos : rclpy.qos.QoSProfile
-        The subscription's profile (the stepping mode's, :func:`exo_graph.qos.joint_states_qos`).
+        The ``/joint_states`` subscription's profile (the stepping mode's,
+        :func:`exo_graph.qos.joint_states_qos`); ``/gait/reference`` has
+        :data:`exo_graph.qos.REFERENCE_QOS`.
     gate : exo_control.guard.StateGate
         Which samples the process accepts at all.
 
     Notes
     -----
-    The sample is taken raw and decoded once (:class:`exo_graph.codecs.JointStateDecoder`).
-    A sample that does not decode, or that the gate refuses (not the expected next stamp, or a
-    physically impossible value), is answered by no node and logged (throttled, per reason);
+    Both are taken raw and decoded once per process: a state sample with
+    :class:`exo_graph.codecs.JointStateDecoder`, a reference chunk with
+    :func:`exo_gait.messages.raw_to_chunk` (rclpy's conversion of a 20-point JointTrajectory,
+    once per node, took longer than a step). A chunk that does not decode is logged (throttled)
+    and ignored; every node takes a good one (:meth:`JointControllerNode.on_chunk`).
+    A state sample that does not decode, or that the gate refuses (not the expected next stamp,
+    or a physically impossible value), is answered by no node and logged (throttled, per reason);
     a byte-identical repeat of the last accepted sample (the realtime simulator repeats state 0
     until every joint has answered it) is dropped silently. Each node answers an accepted
     sample in the process's node order, which is the order the commands are published in.
@@ -279,13 +284,30 @@ class StateFanout:
         self.repeats = 0
         self._last_data = b''
         self._throttle = Throttle(_LOG_THROTTLE_S)
+        self.chunks = 0
         self.subscription = self.host.create_subscription(
             JointState, contract.JOINT_STATES_TOPIC, self._on_raw, qos, raw=True)
+        self.reference_subscription = self.host.create_subscription(
+            JointTrajectory, contract.REFERENCE_TOPIC, self._on_raw_reference,
+            graph_qos.REFERENCE_QOS, raw=True)
 
     def _refuse(self, cause: str, text: str) -> None:
         line = self._throttle.text(cause, f'refusing a /joint_states sample: {text}')
         if line is not None:
             self.host.get_logger().warning(line)
+
+    def _on_raw_reference(self, data: bytes) -> None:
+        try:
+            chunk = raw_to_chunk(data)
+        except ValueError as exc:
+            line = self._throttle.text('bad_reference', 'ignoring a bad /gait/reference '
+                                                        f'message: {shorten(str(exc))}')
+            if line is not None:
+                self.host.get_logger().warning(line)
+            return
+        self.chunks += 1
+        for node in self.nodes:
+            node.on_chunk(chunk)
 
     def _on_raw(self, data: bytes) -> None:
         if data == self._last_data:
@@ -493,7 +515,7 @@ class Bootstrap(NamedTuple):
 
 def build_nodes(args, exit_: ProcessExit):
     """
-    Build the per-joint nodes of this process and its one ``/joint_states`` subscription.
+    Build the per-joint nodes of this process and its shared input subscriptions.
 
     In realtime mode the calling (executor) thread also gets its realtime settings, and the
     garbage collector is disabled for the rest of the process.
@@ -504,7 +526,7 @@ def build_nodes(args, exit_: ProcessExit):
                                  scenario=boot.scenario, mode=boot.mode)
              for j in boot.joints]
     run_startup_checks(nodes)
-    StateFanout(nodes, graph_qos.joint_states_qos(boot.mode),
+    InputFanout(nodes, graph_qos.joint_states_qos(boot.mode),
                 state_gate(boot.joints, mode=boot.mode, **boot.gate))
     gc.collect()
     gc.freeze()  # the start-up objects: out of every later collection

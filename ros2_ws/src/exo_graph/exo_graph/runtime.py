@@ -318,14 +318,15 @@ def _participant(info) -> bytes:
     return bytes(info.endpoint_gid[:12])
 
 
-def missing_controllers(node, joints: Sequence[str]) -> tuple:
+def missing_controllers(node, joints: Sequence[str],
+                        inputs: Optional[Sequence[str]] = None) -> tuple:
     """
     Return what the controller layer of ``joints`` still lacks before a state may be published.
 
     Each joint's controller node (``mfanftsmc_<joint>``) publishes ``/<joint>/effort_command``,
     and the process that hosts it (told by the DDS participant of that publisher) has a
-    ``/joint_states`` subscription (its one :class:`exo_control.controller_node.StateFanout`
-    subscription, which may be on another of its nodes).
+    subscription to each input topic (its :class:`exo_control.controller_node.InputFanout`
+    subscriptions, which may be on another of its nodes).
 
     Parameters
     ----------
@@ -333,6 +334,9 @@ def missing_controllers(node, joints: Sequence[str]) -> tuple:
         The node whose graph view is asked.
     joints : sequence of str
         The joints whose controllers are expected.
+    inputs : sequence of str, optional
+        The topics each controller process must subscribe to (default ``/joint_states``; the
+        replay also needs ``/gait/reference``).
 
     Returns
     -------
@@ -342,8 +346,9 @@ def missing_controllers(node, joints: Sequence[str]) -> tuple:
 
     """
     from exo_graph import contract
-    subscribers = {_participant(i) for i in
-                   node.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)}
+    inputs = (contract.JOINT_STATES_TOPIC,) if inputs is None else tuple(inputs)
+    subscribers = {topic: {_participant(i) for i in node.get_subscriptions_info_by_topic(topic)}
+                   for topic in inputs}
     missing: List[str] = []
     processes = set()
     for joint in joints:
@@ -355,7 +360,7 @@ def missing_controllers(node, joints: Sequence[str]) -> tuple:
             continue
         process = _participant(owners[0])
         processes.add(process)
-        if process not in subscribers:
-            missing.append(f'the {contract.JOINT_STATES_TOPIC} subscription of the process of '
-                           f'{name}')
+        for source in inputs:
+            if process not in subscribers[source]:
+                missing.append(f'the {source} subscription of the process of {name}')
     return missing, len(processes)

@@ -70,7 +70,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
-from exo_gait.messages import msg_to_chunk
+from exo_gait.messages import raw_to_chunk
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph import realtime
@@ -236,7 +236,7 @@ class SimNode(Node):
                                      lambda data, j=joint: self._on_command(j, data),
                                      command_qos, raw=True)
         self.create_subscription(JointTrajectory, contract.REFERENCE_TOPIC, self._on_reference,
-                                 graph_qos.REFERENCE_QOS)
+                                 graph_qos.REFERENCE_QOS, raw=True)
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._created = time.monotonic()
         self._watch = self.create_timer(0.02, self._watchdog, clock=steady)
@@ -339,9 +339,9 @@ class SimNode(Node):
         arr.header.stamp = time_msg(self.k * STEP_NS)
         self.status_pub.publish(arr)
 
-    def _on_reference(self, msg: JointTrajectory) -> None:
+    def _on_reference(self, data: bytes) -> None:
         try:
-            chunk = msg_to_chunk(msg)
+            chunk = raw_to_chunk(data)
         except ValueError as exc:
             self.warn('bad_reference', f'ignoring a bad /gait/reference message: '
                                        f'{shorten(str(exc))}')
