@@ -383,6 +383,30 @@ def test_pd_holds_the_neutral_pose():
 # ------------------------------------------------------------------------------ bad input
 
 
+def test_prepare_ahead_of_the_torques_changes_nothing_bit_for_bit():
+    from exo_description.scenario import load_scenario
+    rng = np.random.default_rng(11)
+    torques = rng.uniform(-40.0, 40.0, size=(600, 10))
+    config = load_scenario('rehab').actuators_path  # friction: several Newton iterations
+    init = {'left_hip_fe': 0.2, 'right_knee_fe': 0.4}
+    with ExoPlant(actuator_config=config, initial_positions=init) as lazy, \
+            ExoPlant(actuator_config=config, initial_positions=init) as ahead:
+        for k in range(600):
+            if k % 3:
+                ahead.prepare()  # what the simulator node does while the controllers compute
+            if k % 5 == 0:
+                ahead.prepare()  # twice: harmless
+            assert ahead.step(torques[k]) == lazy.step(torques[k])
+            assert ahead.state() == lazy.state()
+        ahead.prepare()
+        with pytest.raises(ValueError):
+            ahead.step([float('nan')] * 10)  # refused: the prepared terms stay valid
+        assert ahead.step(torques[0]) == lazy.step(torques[0])
+        assert ahead.state() == lazy.state()
+    with pytest.raises(RuntimeError, match='closed'):
+        ahead.prepare()
+
+
 @pytest.mark.parametrize('torques, words', [
     ([float('nan')] + [0.0] * 9, ['torques', 'non-finite', 'left_hip_aa']),
     ([0.0] * 9 + [float('inf')], ['torques', 'right_ankle_fe']),

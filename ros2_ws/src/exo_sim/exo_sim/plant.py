@@ -70,7 +70,7 @@ import math
 import os
 from pathlib import Path
 import tempfile
-from typing import Mapping, Optional, Sequence, Tuple, Union
+from typing import Mapping, NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import pybullet as pb
@@ -85,6 +85,18 @@ _LOG2 = math.log(2.0)
 # Newton solve of the backward-Euler friction: residual tolerance (N m) and iteration cap.
 _NEWTON_TOL = 1e-7
 _NEWTON_MAX_ITER = 30
+
+
+class _Prepared(NamedTuple):
+    """What a step needs of the state it starts from (:meth:`ExoPlant.prepare`)."""
+
+    m: np.ndarray        # M(q), 12x12
+    h: np.ndarray        # h(q, qdot), 12
+    spring: np.ndarray   # passive spring torques k (q - rest), 12
+    a_mat: np.ndarray    # M(q) + the reflected rotor inertias on the diagonal
+    af: np.ndarray       # a_mat @ qdd0 + f(qdot + dt qdd0): the first residual without torques
+    f: np.ndarray        # f(qdot + dt qdd0)
+    hess: np.ndarray     # the Newton Hessian at qdd0
 
 
 @dataclass(frozen=True)
@@ -316,6 +328,7 @@ class ExoPlant:
 
         self._step_count = 0
         self._qdd_guess = np.zeros(12)
+        self._prepared: Optional[_Prepared] = None
         self._read_state()
         self._effort = -self._k * (self._q - self._rest)
 
@@ -466,24 +479,52 @@ class ExoPlant:
         """
         self._require_open()
         sat = np.clip(self._parse_torques(torques), -self._limit, self._limit)
-        q, qd = self._q, self._qd
+        pre = self._prepared if self._prepared is not None else self._prepare()
+        self._prepared = None
         cmd = np.zeros(12)
         cmd[self._act] = sat
-        m, h = self._rigid_terms(q, qd)
-        a_mat = m.copy()
-        a_mat[self._diag] += self._armature
         # everything but the friction, which is evaluated at the end-of-step velocity
-        rhs = cmd - self._k * (q - self._rest) - h
-        qdd, friction = self._solve_backward_euler(a_mat, rhs, qd)
+        rhs = cmd - pre.spring - pre.h
+        qdd, friction = self._solve_backward_euler(pre, rhs, self._qd)
         self._qdd_guess = qdd
-        tau_pb = m @ qdd + h
+        tau_pb = pre.m @ qdd + pre.h
         pb.setJointMotorControlArray(self._body, self._jidx, pb.TORQUE_CONTROL,
                                      forces=tau_pb.tolist(), physicsClientId=self._cid)
         pb.stepSimulation(physicsClientId=self._cid)
         self._read_state()
-        self._effort = cmd - self._k * (q - self._rest) - friction
+        self._effort = cmd - pre.spring - friction
         self._step_count += 1
         return tuple(sat.tolist())
+
+    def prepare(self) -> None:
+        """
+        Compute now what the next :meth:`step` needs of the current state, before its torques.
+
+        The rigid-body terms ``M(q)`` and ``h(q, qdot)``, the spring torques, and the first
+        Newton iterate of the friction solve (its residual without the torques, its Hessian)
+        depend on the state only. A caller that must wait for the torques (the simulator node,
+        waiting for the controllers' commands) calls this first, so that the step itself does
+        only what depends on the torques. The step computes the same values, bit for bit,
+        whether or not this was called (and calls it itself when not); calling it twice is
+        harmless.
+        """
+        self._require_open()
+        if self._prepared is None:
+            self._prepare()
+
+    def _prepare(self) -> '_Prepared':
+        q, qd = self._q, self._qd
+        m, h = self._rigid_terms(q, qd)
+        a_mat = m.copy()
+        a_mat[self._diag] += self._armature
+        qdd = self._qdd_guess
+        v = qd + self._dt * qdd
+        f = self._friction(v)
+        hess = a_mat.copy()
+        hess.flat[::13] += self._dt * self._friction_slope(v)
+        self._prepared = _Prepared(m, h, self._k * (q - self._rest), a_mat, a_mat @ qdd + f, f,
+                                   hess)
+        return self._prepared
 
     def _friction(self, v: np.ndarray) -> np.ndarray:
         """Drive friction (and passive damping) at velocities ``v``, all 12 joints."""
@@ -499,7 +540,7 @@ class ExoPlant:
         logcosh = x + np.log1p(np.exp(-2.0 * x)) - _LOG2
         return float(np.sum(0.5 * self._b * v * v + self._fc * self._veps * logcosh))
 
-    def _solve_backward_euler(self, a_mat: np.ndarray, rhs: np.ndarray, v0: np.ndarray):
+    def _solve_backward_euler(self, pre: '_Prepared', rhs: np.ndarray, v0: np.ndarray):
         """
         Solve ``a_mat @ qdd + f(v0 + dt qdd) = rhs`` for the acceleration ``qdd``.
 
@@ -507,20 +548,19 @@ class ExoPlant:
         strictly convex incremental potential ``0.5 qdd.A.qdd - rhs.qdd + sum F(v0 + dt qdd)/dt``
         (``F' = f``): Newton's method, warm-started from the previous step's acceleration, with
         a backtracking line search on the potential whenever a full step does not reduce the
-        residual. Returns ``qdd`` and ``f(v0 + dt qdd)``.
+        residual. ``pre`` holds ``a_mat`` and the first iterate's terms (:meth:`prepare`).
+        Returns ``qdd`` and ``f(v0 + dt qdd)``.
         """
         dt = self._dt
+        a_mat = pre.a_mat
         qdd = self._qdd_guess
-        v = v0 + dt * qdd
-        f = self._friction(v)
-        res = a_mat @ qdd + f - rhs
+        f = pre.f
+        res = pre.af - rhs
         err = np.abs(res).max()
         if err <= _NEWTON_TOL:
             return qdd, f
-        slope = self._friction_slope(v)
+        hess = pre.hess
         for _ in range(_NEWTON_MAX_ITER):
-            hess = a_mat.copy()
-            hess.flat[::13] += dt * slope
             step = np.linalg.solve(hess, -res)
             trial = qdd + step
             v = v0 + dt * trial
@@ -546,7 +586,8 @@ class ExoPlant:
             qdd, f, res, err = trial, f_new, res_new, err_new
             if err <= _NEWTON_TOL:
                 break
-            slope = self._friction_slope(v)
+            hess = a_mat.copy()
+            hess.flat[::13] += dt * self._friction_slope(v)
         return qdd, f
 
     def state(self) -> PlantState:

@@ -317,12 +317,15 @@ class SimNode(Node):
         Publish state k on /joint_states, then /clock (raw CDR).
 
         The state is the stepper's observation: noise applied. /joint_states goes first: the
-        controllers wait for it, /clock is for the tools and the recorder.
+        controllers wait for it, /clock is for the tools and the recorder. Then, while the
+        controllers compute, the plant prepares the torque-independent part of the next step
+        (:meth:`exo_sim.plant.ExoPlant.prepare`; same result, off the critical path).
         """
         obs = self.stepper.observe()
         self.state_pub.publish(self._state_codec.encode(obs.stamp_ns, obs.q, obs.qdot,
                                                         obs.effort))
         self.clock_pub.publish(encode_clock(obs.stamp_ns))
+        self.plant.prepare()
 
     def warn(self, cause: str, text: str) -> None:
         """Log a per-message warning, at most once per second per ``cause``."""
