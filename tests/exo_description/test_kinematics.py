@@ -7,7 +7,7 @@ import pytest
 
 from exo_description.kinematics import (ankle_position, ankle_positions, dh_transform,
                                         forward_kinematics, inverse_kinematics,
-                                        inverse_kinematics_batch, joint_to_theta,
+                                        inverse_kinematics_batch, joint_to_theta, LegIK,
                                         sagittal_constraint, theta_to_joint)
 
 THIGH, SHANK, HIP_DROP = 0.465, 0.37, 0.139
@@ -195,3 +195,62 @@ def test_ik_rejects_bad_input(dh):
         inverse_kinematics(dh.left, [0.175, -0.9, 0.0], q_hip_ei=math.pi / 2)
     with pytest.raises(ValueError, match='q:'):
         forward_kinematics(dh.left, [0.0] * 4)
+
+
+def _ik_by_the_formulas(leg, p, q_hip_ei, knee):
+    """The closed form of the module docstring, written out with numpy (the reference)."""
+    rows = leg.rows
+    a0, a1, d2, big_l, s = rows[0].a, rows[1].a, rows[1].d, rows[3].a, rows[4].a
+    th2 = rows[1].theta(q_hip_ei)
+    x = -p[2] / math.sin(th2)
+    a_ = a1 + math.cos(th2) * x
+    dx = p[0] - a0
+    b = -math.sqrt(max(dx * dx + p[1] * p[1] - a_ * a_, 0.0))
+    th1 = math.atan2(p[1], dx) - math.atan2(b, a_)
+    z = b - d2
+    c4 = min(1.0, max(-1.0, (x * x + z * z - big_l ** 2 - s ** 2) / (2.0 * big_l * s)))
+    cands = [math.acos(c4), -math.acos(c4)]
+    qk = [rows[3].anatomical(t) for t in cands]
+    th4 = cands[int(np.argmax(qk) if knee == 'flexed' else np.argmin(qk))]
+    th3 = math.atan2(-z, x) - math.atan2(s * math.sin(th4), big_l + s * c4)
+    q = theta_to_joint(leg, np.array([th1, th2, th3, th4, -th3 - th4]))
+    q[1] = q_hip_ei
+    return q
+
+
+@pytest.mark.parametrize('side', ['left', 'right'])
+@pytest.mark.parametrize('knee', ['flexed', 'extended'])
+def test_leg_ik_is_the_closed_form_bit_for_bit(dh, side, knee):
+    leg = dh.leg(side)
+    rng = np.random.default_rng(31 + (side == 'right') + 2 * (knee == 'flexed'))
+    for q_ei in (0.0, -0.05, 0.1):
+        q_true = _random_walking_configs(rng, 300, q_hip_ei=q_ei)
+        if knee == 'extended':
+            q_true[:, 3] = -q_true[:, 3]
+        ik = LegIK(leg, q_hip_ei=q_ei, knee=knee)
+        for p in ankle_positions(leg, q_true):
+            want = _ik_by_the_formulas(leg, p, q_ei, knee)
+            got = ik(*(float(v) for v in p))
+            assert type(got) is tuple and all(type(v) is float for v in got)
+            assert np.array(got).tobytes() == want.tobytes()
+            assert inverse_kinematics(leg, p, q_hip_ei=q_ei, knee=knee).tobytes() == \
+                want.tobytes()
+
+
+def test_leg_ik_errors_are_those_of_inverse_kinematics(dh):
+    ik = LegIK(dh.left)
+    for target in ([0.175, -1.2, 0.0], [0.13, 0.0, 0.0]):
+        with pytest.raises(ValueError) as scalar:
+            inverse_kinematics(dh.left, target)
+        with pytest.raises(ValueError) as fixed:
+            ik(*target)
+        assert str(fixed.value) == str(scalar.value)
+        assert 'out of reach of the left leg' in str(fixed.value)
+    with pytest.raises(ValueError, match=r'p: expected 3 finite coordinates \(m\), got'):
+        ik(0.1, float('inf'), 0.0)
+    with pytest.raises(ValueError, match='edge-on'):
+        LegIK(dh.left, q_hip_ei=math.pi / 2)
+    with pytest.raises(ValueError, match='q_hip_ei: expected a finite angle'):
+        LegIK(dh.left, q_hip_ei=float('nan'))
+    with pytest.raises(ValueError, match='knee'):
+        LegIK(dh.left, knee='bent')

@@ -271,50 +271,100 @@ def inverse_kinematics(leg: LegDH, p, q_hip_ei: float = 0.0, knee: str = 'flexed
     p = np.asarray(p, dtype=float)
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise ValueError(f'p: expected 3 finite coordinates (m), got {np.asarray(p).tolist()}')
-    if not math.isfinite(q_hip_ei):
-        raise ValueError(f'q_hip_ei: expected a finite angle, got {q_hip_ei!r}')
     px, py, pz = (float(v) for v in p)
-    rows = leg.rows
-    th2 = rows[1].theta(q_hip_ei)
-    s2, c2 = math.sin(th2), math.cos(th2)
-    if abs(s2) < 1e-9:
-        raise ValueError(f'q_hip_ei: {q_hip_ei!r} rad turns the leg plane edge-on to z0; '
-                         'the closed form needs |hip E/I| < 90 deg')
-    x = -pz / s2
-    a_ = g['a1'] + c2 * x
-    dx = px - g['a0']
-    disc = dx * dx + py * py - a_ * a_
-    if disc < -_REACH_TOL_M2:
-        raise ValueError(f'p: ankle target {p.tolist()} is out of reach of the {leg.side} leg: '
-                         f'its distance from the hip A/A axis ({math.hypot(dx, py):.4f} m) is '
-                         'below the '
-                         f'lateral offset {abs(a_):.4f} m the hip needs')
-    b = -math.sqrt(max(disc, 0.0))
-    th1 = math.atan2(py, dx) - math.atan2(b, a_)
-    z = b - g['d2']
-    big_l, s = g['L'], g['S']
-    c4 = (x * x + z * z - big_l * big_l - s * s) / (2.0 * big_l * s)
-    if abs(c4) > 1.0 + _COS_TOL:
-        dist = math.hypot(x, z)
-        raise ValueError(f'p: ankle target {p.tolist()} is out of reach of the {leg.side} leg: '
-                         f'hip F/E centre to ankle distance {dist:.4f} m is outside '
-                         f'[{abs(big_l - s):.4f}, {big_l + s:.4f}] m')
-    c4 = min(1.0, max(-1.0, c4))
-    th4_abs = math.acos(c4)
-    knee_row = rows[3]
-    cands = (th4_abs, -th4_abs)
-    qk = [knee_row.anatomical(t) for t in cands]
-    pick = int(np.argmax(qk)) if knee == 'flexed' else int(np.argmin(qk))
-    th4 = cands[pick]
-    s4 = math.sin(th4)
-    u = big_l + s * c4
-    v = s * s4
-    th3 = math.atan2(-z, x) - math.atan2(v, u)
-    th5 = -th3 - th4
-    theta = np.array([th1, th2, th3, th4, th5])
-    q = theta_to_joint(leg, theta)
-    q[1] = q_hip_ei
-    return q
+    return np.array(LegIK(leg, q_hip_ei, knee, structure=g)(px, py, pz))
+
+
+class LegIK:
+    """
+    :func:`inverse_kinematics` of one leg with its constraints fixed, as a callable.
+
+    The structure checks and everything that depends on ``q_hip_ei`` and ``knee`` only are done
+    once, here; a call is then scalar ``math`` only (a gait evaluates the IK of both legs five
+    times per reference sample). A call returns, bit for bit, what
+    ``inverse_kinematics(leg, (px, py, pz), q_hip_ei, knee)`` returns, as a tuple of floats.
+
+    Parameters
+    ----------
+    leg : LegDH
+        One side's geometry.
+    q_hip_ei : float, optional
+        Anatomical hip E/I angle held constant (rad); default neutral (0).
+    knee : {'flexed', 'extended'}, optional
+        Knee branch.
+
+    Raises
+    ------
+    ValueError
+        As :func:`inverse_kinematics` for the leg's structure, ``q_hip_ei`` and ``knee``; a call
+        raises it for a target that is not finite or out of reach.
+
+    """
+
+    __slots__ = ('side', 'q_hip_ei', '_a0', '_a1', '_d2', '_L', '_S', '_s2', '_c2', '_th2',
+                 '_flexed', '_knee_sign', '_knee_offset', '_offsets', '_signs')
+
+    def __init__(self, leg: LegDH, q_hip_ei: float = 0.0, knee: str = 'flexed', *,
+                 structure: dict = None):
+        g = structure if structure is not None else _structure(leg)
+        _knee(knee)
+        if not math.isfinite(q_hip_ei):
+            raise ValueError(f'q_hip_ei: expected a finite angle, got {q_hip_ei!r}')
+        rows = leg.rows
+        th2 = rows[1].theta(q_hip_ei)
+        s2, c2 = math.sin(th2), math.cos(th2)
+        if abs(s2) < 1e-9:
+            raise ValueError(f'q_hip_ei: {q_hip_ei!r} rad turns the leg plane edge-on to z0; '
+                             'the closed form needs |hip E/I| < 90 deg')
+        self.side = leg.side
+        self.q_hip_ei = float(q_hip_ei)
+        self._a0, self._a1, self._d2, self._L, self._S = g['a0'], g['a1'], g['d2'], g['L'], g['S']
+        self._s2, self._c2, self._th2 = s2, c2, th2
+        self._flexed = knee == 'flexed'
+        self._knee_sign, self._knee_offset = rows[3].sign, rows[3].theta_offset
+        self._offsets = tuple(r.theta_offset for r in rows)
+        self._signs = tuple(r.sign for r in rows)
+
+    def __call__(self, px: float, py: float, pz: float) -> tuple:
+        """Return the anatomical angles (5 floats, wrapped to [-pi, pi)) placing the ankle."""
+        if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)):
+            raise ValueError(f'p: expected 3 finite coordinates (m), got {[px, py, pz]}')
+        x = -pz / self._s2
+        a_ = self._a1 + self._c2 * x
+        dx = px - self._a0
+        disc = dx * dx + py * py - a_ * a_
+        if disc < -_REACH_TOL_M2:
+            raise ValueError(f'p: ankle target {[px, py, pz]} is out of reach of the {self.side} '
+                             f'leg: its distance from the hip A/A axis ({math.hypot(dx, py):.4f} '
+                             f'm) is below the lateral offset {abs(a_):.4f} m the hip needs')
+        b = -math.sqrt(max(disc, 0.0))
+        th1 = math.atan2(py, dx) - math.atan2(b, a_)
+        z = b - self._d2
+        big_l, s = self._L, self._S
+        c4 = (x * x + z * z - big_l * big_l - s * s) / (2.0 * big_l * s)
+        if abs(c4) > 1.0 + _COS_TOL:
+            dist = math.hypot(x, z)
+            raise ValueError(f'p: ankle target {[px, py, pz]} is out of reach of the {self.side} '
+                             f'leg: hip F/E centre to ankle distance {dist:.4f} m is outside '
+                             f'[{abs(big_l - s):.4f}, {big_l + s:.4f}] m')
+        c4 = min(1.0, max(-1.0, c4))
+        th4_abs = math.acos(c4)
+        sign, offset = self._knee_sign, self._knee_offset
+        q_plus = sign * (th4_abs - offset)
+        q_minus = sign * (-th4_abs - offset)
+        # the first of the two when they tie, as numpy's argmax / argmin
+        th4 = -th4_abs if (q_minus > q_plus if self._flexed else q_minus < q_plus) else th4_abs
+        s4 = math.sin(th4)
+        u = big_l + s * c4
+        v = s * s4
+        th3 = math.atan2(-z, x) - math.atan2(v, u)
+        th5 = -th3 - th4
+        off, sg = self._offsets, self._signs
+        pi, two_pi = math.pi, 2.0 * math.pi
+        return (((th1 - off[0]) * sg[0] + pi) % two_pi - pi, self.q_hip_ei,
+                ((th3 - off[2]) * sg[2] + pi) % two_pi - pi,
+                ((th4 - off[3]) * sg[3] + pi) % two_pi - pi,
+                ((th5 - off[4]) * sg[4] + pi) % two_pi - pi)
 
 
 def inverse_kinematics_batch(leg: LegDH, p, q_hip_ei=0.0, knee: str = 'flexed') -> np.ndarray:

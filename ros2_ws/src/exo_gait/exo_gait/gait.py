@@ -190,6 +190,7 @@ class BaseGait:
             hip = frames[2][:3, 3]  # D-H frame 3: the hip flexion axis through the hip centre
             self._hips.append((float(hip[0]), float(hip[1]), float(hip[2])))
         self._exp_peak = math.log(0.5) / math.log(self.params.clearance_peak)
+        self._ik = tuple(kinematics.LegIK(leg, q_hip_ei=self.params.hip_ei) for leg in self._legs)
 
     @property
     def period(self) -> float:
@@ -232,9 +233,7 @@ class BaseGait:
         p = self.params
         forward, up = self.ankle_offset(t / p.period + p.phase_offset[index])
         hx, hy, hz = self._hips[index]
-        target = (hx, hy + up, hz + forward)
-        q = kinematics.inverse_kinematics(self._legs[index], target, q_hip_ei=p.hip_ei)
-        return tuple(float(v) for v in q)
+        return self._ik[index](hx, hy + up, hz + forward)
 
     def position(self, t: float) -> Tuple[float, ...]:
         """``q_r(t)``: joint angles (rad), ACTUATED_JOINTS order."""
