@@ -271,11 +271,14 @@ class Recorder(Node):
         now = self._now
         sim_time = self._sim_time
 
-        def take(data, info):
+        def take(data, info, sim_now=None):
             if self.write_error is not None:
                 self._drop()
                 return
-            log_time = now().nanoseconds if sim_time else info['received_timestamp']
+            if not sim_time:
+                log_time = info['received_timestamp']
+            else:
+                log_time = sim_now if sim_now is not None else now().nanoseconds
             seq = info['publication_sequence_number'] or 0
             add(seq)
             try:
@@ -284,11 +287,15 @@ class Recorder(Node):
                 self._write_failed(err)
 
         def on_message(data, info):
-            take(data, info)
+            # sim time moves only in the time source's /clock callback, between two executor
+            # callbacks: one reading serves the whole batch (the clock call costs more than
+            # the rest of a take)
+            sim_now = now().nanoseconds if sim_time else None
+            take(data, info, sim_now)
             # every topic, not only this one: a wake-up of the executor (a wait set of ~30
             # subscriptions rebuilt in Python) costs more than taking a message, so one wake-up
             # takes everything queued (the loop then sleeps BATCH_S to let a batch gather)
-            self.drain(DRAIN_LIMIT)
+            self.drain(DRAIN_LIMIT, sim_now)
 
         on_message.take = take
         return on_message
@@ -349,12 +356,16 @@ class Recorder(Node):
 
     # -- closing ---------------------------------------------------------------------------
 
-    def drain(self, limit: Optional[int] = None) -> None:
+    def drain(self, limit: Optional[int] = None, sim_now: Optional[int] = None) -> None:
         """
         Take what is queued on every topic (at most ``limit`` per topic; None: everything).
 
         Called from every message callback, and at shutdown (DDS may hold acknowledged samples).
+        ``sim_now``: the node clock's time (ns) to log the messages with in sim time (default:
+        read it here).
         """
+        if sim_now is None and self._sim_time and self.context.ok():
+            sim_now = self._now().nanoseconds
         for name, sub in list(self._subs.items()):
             take = sub.callback.take
             try:
@@ -364,7 +375,7 @@ class Recorder(Node):
                         item = sub.handle.take_message(sub.msg_type, True)
                         if item is None:
                             break
-                        take(item[0], item[1])
+                        take(item[0], item[1], sim_now)
                         n += 1
             except Exception:  # noqa: BLE001 - handle already invalid at teardown
                 continue
