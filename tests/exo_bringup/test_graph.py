@@ -19,10 +19,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
-from graph import Observer, launch, ros2_run
+from graph import experiment_states, launch, Observer, ros2_run
 
-from exo_control import experiment
-from exo_bag import open_bag
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_description.model import ACTUATED_JOINTS
@@ -43,16 +41,6 @@ def _states(raw_messages):
 def _arrays(states):
     return (np.array([s.position for s in states]), np.array([s.velocity for s in states]),
             np.array([s.effort for s in states]))
-
-
-def _experiment_states(tmp_path, duration, switch_at, controller='mfanftsmc'):
-    args = ['--controller', controller, '--duration', str(duration), '--out', str(tmp_path),
-            '--quiet', '--overwrite']
-    args += ['--switch-at', str(switch_at)] if switch_at is not None else ['--no-switch']
-    assert experiment.main(args) == 0
-    with open_bag(tmp_path / 'run.mcap') as bag:
-        return [deserialize_message(m.data, JointState)
-                for m in bag.messages(topics=['/joint_states'])]
 
 
 # The observer keeps every sample (a Python subscriber in the test process may lag behind).
@@ -90,7 +78,7 @@ def test_lockstep_paper_scenario_equals_in_process_experiment(ros_domain_id, tmp
     raw = _run_lockstep(ros_domain_id, 8.0, switch_at=4.0)
     graph_states = _states(raw)
     assert [_stamp(s) for s in graph_states] == [k * 1_000_000 for k in range(8000)]
-    ref_states = _experiment_states(tmp_path, 8.0, 4.0)
+    ref_states = experiment_states(tmp_path, 8.0, 4.0)
     for got, want in zip(_arrays(graph_states), _arrays(ref_states)):
         npt.assert_array_equal(got, want)
 
@@ -104,7 +92,7 @@ def test_two_lockstep_runs_are_byte_identical(ros_domain_id):
 
 def test_separate_layout_equals_composed(ros_domain_id, tmp_path):
     separate = _states(_run_lockstep(ros_domain_id, 0.3, layout='separate', controller='mfc'))
-    ref = _experiment_states(tmp_path, 0.3, None, controller='mfc')
+    ref = experiment_states(tmp_path, 0.3, None, controller='mfc')
     for got, want in zip(_arrays(separate), _arrays(ref)):
         npt.assert_array_equal(got, want)
 

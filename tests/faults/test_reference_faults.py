@@ -14,14 +14,12 @@ import time
 import numpy.testing as npt
 import pytest
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from graph import launch, Observer
+from graph import experiment_states, launch, Observer
 
-from exo_bag import open_bag
-from exo_control import experiment
 from exo_description.model import ACTUATED_JOINTS
 from exo_gait.chunks import Chunk
 from exo_gait.messages import chunk_to_msg
@@ -89,10 +87,6 @@ def test_malformed_reference_chunks_are_refused_and_change_nothing(ros_domain_id
     states = obs.get(contract.JOINT_STATES_TOPIC)
     assert len(states) == steps
     # the run is the run without the intruder, bit for bit
-    assert experiment.main(['--controller', 'mfc', '--duration', str(DURATION), '--out',
-                            str(tmp_path), '--quiet', '--overwrite', '--no-switch']) == 0
-    with open_bag(tmp_path / 'run.mcap') as bag:
-        want = [deserialize_message(m.data, JointState)
-                for m in bag.messages(topics=['/joint_states'])]
+    want = experiment_states(tmp_path, DURATION, controller='mfc')
     npt.assert_array_equal([m.position for m in states], [m.position for m in want])
     npt.assert_array_equal([m.velocity for m in states], [m.velocity for m in want])

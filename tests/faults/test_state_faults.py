@@ -12,13 +12,10 @@ import re
 import numpy.testing as npt
 import pytest
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from graph import launch, Observer
+from graph import experiment_states, launch, Observer
 
-from exo_bag import open_bag
-from exo_control import experiment
 from exo_description.model import ALL_JOINTS
 from exo_graph import contract
 from exo_graph import qos as graph_qos
@@ -93,11 +90,7 @@ def test_forged_states_are_refused_with_their_reason_and_change_nothing(ros_doma
     # the run is the run without the intruder, bit for bit
     real = [m for m in obs.get(contract.JOINT_STATES_TOPIC) if m.header.frame_id != FORGED]
     assert [_stamp(m) for m in real] == [k * 1_000_000 for k in range(steps)]
-    assert experiment.main(['--controller', 'mfc', '--duration', str(DURATION), '--out',
-                            str(tmp_path), '--quiet', '--overwrite', '--no-switch']) == 0
-    with open_bag(tmp_path / 'run.mcap') as bag:
-        want = [deserialize_message(m.data, JointState)
-                for m in bag.messages(topics=['/joint_states'])]
+    want = experiment_states(tmp_path, DURATION, controller='mfc')
     npt.assert_array_equal([m.position for m in real], [m.position for m in want])
     npt.assert_array_equal([m.velocity for m in real], [m.velocity for m in want])
     assert len(re.findall(r'refusing a /joint_states sample', graph.output)) >= 1

@@ -16,6 +16,22 @@ def launch(*args, name='launch'):
                    new_session=True)
 
 
+def experiment_states(tmp_path, duration, switch_at=None, controller='mfanftsmc'):
+    """The /joint_states (JointState messages) of the in-process experiment's bag in tmp_path."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from exo_bag import open_bag
+    from exo_control import experiment
+    args = ['--controller', controller, '--duration', str(duration), '--out', str(tmp_path),
+            '--quiet', '--overwrite']
+    args += ['--switch-at', str(switch_at)] if switch_at is not None else ['--no-switch']
+    assert experiment.main(args) == 0
+    with open_bag(tmp_path / 'run.mcap') as bag:
+        return [deserialize_message(m.data, JointState)
+                for m in bag.messages(topics=['/joint_states'])]
+
+
 def ros2_run(name, pkg, exe, *args):
     return Process(ROS2 + ['run', pkg, exe, *args], name=name, new_session=True)
 
