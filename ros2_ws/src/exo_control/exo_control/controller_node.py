@@ -76,10 +76,10 @@ from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph import realtime
 from exo_graph.codecs import EffortCommandCodec, Float64MultiArrayCodec, JointStateDecoder
-from exo_graph.runtime import declare_realtime, declare_scenario, ProcessExit, run_nodes
+from exo_graph.runtime import (all_acknowledged, declare_realtime, declare_scenario,
+                               ProcessExit, run_nodes)
 from exo_graph.throttle import shorten, Throttle
 
-NODE_PREFIX = contract.CONTROLLER_NODE_PREFIX
 #: At most one line per this many seconds per cause of a per-message warning.
 _LOG_THROTTLE_S = 1.0
 #: Where the start-up checks take J (the text of their log lines).
@@ -106,7 +106,8 @@ class JointControllerNode(Node):
     def __init__(self, *, joint: str, controller: str, table: dict,
                  parameter_overrides: Optional[list] = None, scenario: str = DEFAULT_SCENARIO,
                  mode: str = 'lockstep'):
-        super().__init__(NODE_PREFIX + joint, parameter_overrides=parameter_overrides or [])
+        super().__init__(contract.controller_node_name(joint),
+                         parameter_overrides=parameter_overrides or [])
         self.joint = joint
         self.declare_parameter('max_state_age', 0.05, ParameterDescriptor(
             description='a state older than this (s of sim time, behind the newest state '
@@ -552,13 +553,8 @@ def _flush(nodes) -> None:
     The launch stops the controllers right after the simulator's last step; a recorder still
     catching up would otherwise lose the end of the per-joint topics.
     """
-    import time
-    from rclpy.duration import Duration
-    deadline = time.monotonic() + ACK_TIMEOUT_S
-    for node in nodes:
-        for pub in (node.cmd_pub, node.state_pub):
-            left = max(deadline - time.monotonic(), 0.0)
-            pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+    all_acknowledged([pub for node in nodes for pub in (node.cmd_pub, node.state_pub)],
+                     ACK_TIMEOUT_S)
 
 
 def main(args=None) -> int:

@@ -313,6 +313,34 @@ def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
     return code
 
 
+def all_acknowledged(publishers, timeout_s: float) -> bool:
+    """
+    Whether every reliable reader has acknowledged all that ``publishers`` sent.
+
+    Parameters
+    ----------
+    publishers : iterable of rclpy.publisher.Publisher
+        The publishers to ask, in order.
+    timeout_s : float
+        Wall seconds to wait in all (0: ask without waiting). Each publisher gets what is left
+        of it; a best-effort publisher counts as acknowledged.
+
+    Returns
+    -------
+    bool
+        True when all were acknowledged in time (the first that was not stops the asking).
+
+    """
+    import time
+    from rclpy.duration import Duration
+    deadline = time.monotonic() + timeout_s
+    for pub in publishers:
+        left = max(deadline - time.monotonic(), 0.0)
+        if not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+            return False
+    return True
+
+
 def _participant(info) -> bytes:
     """Return the DDS participant (one per process here) of an endpoint: its GUID prefix."""
     return bytes(info.endpoint_gid[:12])

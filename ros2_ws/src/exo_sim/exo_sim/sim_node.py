@@ -76,15 +76,14 @@ from exo_graph import qos as graph_qos
 from exo_graph import realtime
 from exo_graph.codecs import decode_effort_command, encode_clock, JointStateCodec
 from exo_graph.contract import STEP_NS, STEPPING_MODES as MODES
-from exo_graph.runtime import (declare_realtime, declare_scenario, missing_controllers,
-                               ProcessExit, run_nodes)
+from exo_graph.runtime import (all_acknowledged, declare_realtime, declare_scenario,
+                               missing_controllers, ProcessExit, run_nodes)
 from exo_graph.throttle import shorten, Throttle
 from exo_sim.messages import JOINT_STATES_FRAME, time_msg
 from exo_sim.noise import MeasurementNoise
 from exo_sim.stepping import (LockstepStepper, Offer, RealtimeStepper, SlowStep, Stall)
 
 #: The controller layer's node names are this prefix + the joint name.
-CONTROLLER_NODE_PREFIX = contract.CONTROLLER_NODE_PREFIX
 #: Exit code of a completed realtime run that was not under control.
 EXIT_NOT_UNDER_CONTROL = 3
 #: Exit code of a lockstep stall or a start-up that did not complete.
@@ -367,7 +366,7 @@ class SimNode(Node):
                                               f'a command for joint {shorten(name)} (a topic '
                                               'commands only its own joint)')
             return
-        self._mode.on_command(joint, stamp, effort, time.perf_counter())
+        self._mode.on_command(joint, stamp, effort)
 
     def _check_ownership(self) -> None:
         """
@@ -387,7 +386,7 @@ class SimNode(Node):
             unknown = sum(1 for i in infos if i.node_name == _UNKNOWN_NODE)
             names = [_full_name(i.node_namespace, i.node_name) for i in infos
                      if i.node_name != _UNKNOWN_NODE]
-            owner = '/' + CONTROLLER_NODE_PREFIX + joint
+            owner = '/' + contract.controller_node_name(joint)
             others = tuple(sorted(n for n in names if n != owner))
             if names.count(owner) > 1:
                 others += (f'{owner} (a second node of that name)',)
@@ -406,8 +405,9 @@ class SimNode(Node):
                 topic = contract.effort_command_topic(joint)
                 if joint in found:
                     self.get_logger().error(
-                        f'{topic}: publisher(s) other than its owner /{CONTROLLER_NODE_PREFIX}'
-                        f'{joint}: {", ".join(shorten(n, 80) for n in found[joint])}')
+                        f'{topic}: publisher(s) other than its owner '
+                        f'/{contract.controller_node_name(joint)}: '
+                        f'{", ".join(shorten(n, 80) for n in found[joint])}')
                 else:
                     self.get_logger().warning(f'{topic}: only its owner publishes again')
             self.intruders = found
@@ -458,11 +458,10 @@ class SimNode(Node):
         Whether every reliable reader has acknowledged every state and clock sample.
 
         A reader starved at the end of the run (a recorder on a busy machine) is repaired only at
-        the writer's next heartbeat; exiting before would lose what it has not received.
+        the writer's next heartbeat; exiting before would lose what it has not received. Asked
+        without waiting (the linger timer asks again), so the executor keeps running.
         """
-        from rclpy.duration import Duration
-        now = Duration(nanoseconds=0)
-        return all(pub.wait_for_all_acked(now) for pub in (self.state_pub, self.clock_pub))
+        return all_acknowledged((self.state_pub, self.clock_pub), 0.0)
 
     def request_exit(self, code: int) -> None:
         """End the process with ``code`` (after the executor's current callback)."""
@@ -516,7 +515,7 @@ class _Lockstep:
                            f'({shorten(what)})')
             self.node.request_exit(EXIT_INTRUDER)
 
-    def on_command(self, joint: str, stamp: int, effort: float, received: float) -> None:
+    def on_command(self, joint: str, stamp: int, effort: float) -> None:
         verdict = self.stepper.offer(joint, stamp, effort)
         if verdict is Offer.IGNORED:
             return
@@ -608,8 +607,9 @@ class _Realtime:
     def on_reference(self, chunk) -> None:
         pass
 
-    def on_command(self, joint: str, stamp: int, effort: float, received: float) -> None:
-        why = self.stepper.command(joint, stamp, effort, received)
+    def on_command(self, joint: str, stamp: int, effort: float) -> None:
+        # the receive time judges a command's age too (no message can latch a joint)
+        why = self.stepper.command(joint, stamp, effort, time.perf_counter())
         if why is not None:
             self.node.warn(('refused', joint, why.split(' ', 1)[0]),
                            f'{contract.effort_command_topic(joint)}: refusing a command: {why}')
