@@ -128,3 +128,17 @@ def test_each_cause_is_throttled_apart_and_pending_counts_are_logged(node):
         'refusing intention: 1 more line(s) suppressed since the last one',
         'intention fast: 1 more line(s) suppressed since the last one',
         'intention slow: 1 more line(s) suppressed since the last one']
+
+
+def test_raw_clock_moves_the_time_fills_the_look_ahead_and_refuses_bad_data(node):
+    from exo_graph.codecs import encode_clock
+    look_ahead = node.lookahead * node.chunk_steps * 1_000_000
+    node._on_clock(encode_clock(50_000_000))
+    assert node.now_ns == 50_000_000
+    assert node.next_chunk_ns > 50_000_000 + look_ahead
+    node._on_clock(encode_clock(10_000_000))  # an older time: ignored
+    assert node.now_ns == 50_000_000
+    node._on_clock(b'\x00\x01\x00\x00\x05')  # truncated
+    assert node.now_ns == 50_000_000
+    (line,) = node.test_lines.texts('warning')
+    assert line.startswith('ignoring a bad /clock message: ') and '\n' not in line

@@ -23,7 +23,8 @@ The gait node: look-ahead reference chunks on /gait/reference, the intention-dri
 * Parameter ``switch_at`` (sim s, negative = none) schedules the same switch for scripted runs.
 * Time: the node's sim time is the newest ``/clock`` stamp it has received; it reads ``/clock``
   reliable keep-last 1 (:data:`exo_graph.qos.CLOCK_LATEST_QOS`: only the newest time matters,
-  so a slow node never works through a backlog), and needs no ``use_sim_time`` (default false:
+  so a slow node never works through a backlog), raw (:func:`exo_graph.codecs.decode_clock`;
+  a sample that does not decode is ignored with a throttled warning), and needs no ``use_sim_time`` (default false:
   no time-source subscription beside its own). ``mode:=realtime`` also asks for ``rt_priority``
   (SCHED_FIFO 85, above the controllers) and ``cpus`` ([1], beside the controllers) for its
   executor thread: the reference generator is part of the 1 kHz loop, and a starved one lets the
@@ -47,9 +48,9 @@ from exo_gait.messages import chunk_to_msg
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph import realtime
+from exo_graph.codecs import decode_clock
 from exo_graph.contract import STEP_NS
 from exo_graph.runtime import declare_realtime, declare_scenario, ProcessExit, run_nodes
-from exo_graph.stamps import stamp_ns_of
 from exo_graph.throttle import shorten, Throttle
 
 #: Minimum wall time between two log lines of one cause (s).
@@ -107,7 +108,7 @@ class GaitNode(Node):
         self.create_subscription(String, contract.INTENTION_TOPIC, self._on_intention,
                                  graph_qos.INTENTION_QOS)
         self.create_subscription(Clock, contract.CLOCK_TOPIC, self._on_clock,
-                                 graph_qos.CLOCK_LATEST_QOS)
+                                 graph_qos.CLOCK_LATEST_QOS, raw=True)
         self._publish_mode(0)
         self._fill(0)
 
@@ -152,8 +153,13 @@ class GaitNode(Node):
         ts = max(self.next_chunk_ns, now)
         self._schedule(ts, f'intention received at t = {now / 1e9:.3f} s')
 
-    def _on_clock(self, msg: Clock) -> None:
-        now = stamp_ns_of(msg.clock)
+    def _on_clock(self, data: bytes) -> None:
+        try:
+            now = decode_clock(data)  # raw: 1000 a second, no Python message for each
+        except ValueError as exc:
+            self._log('warning', 'bad clock', f'ignoring a bad /clock message: '
+                                              f'{shorten(str(exc))}')
+            return
         if now < self.now_ns:
             return  # an older time (another publisher, or a restarted simulator): ignored
         self.now_ns = now
