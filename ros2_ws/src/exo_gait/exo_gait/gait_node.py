@@ -24,11 +24,11 @@ The gait node: look-ahead reference chunks on /gait/reference, the intention-dri
 * Time: the node's sim time is the newest ``/clock`` stamp it has received; it reads ``/clock``
   reliable keep-last 1 (:data:`exo_graph.qos.CLOCK_LATEST_QOS`: only the newest time matters,
   so a slow node never works through a backlog), raw (:func:`exo_graph.codecs.decode_clock`;
-  a sample that does not decode is ignored with a throttled warning), and needs no ``use_sim_time`` (default false:
-  no time-source subscription beside its own). ``mode:=realtime`` also asks for ``rt_priority``
-  (SCHED_FIFO 85, above the controllers) and ``cpus`` ([1], beside the controllers) for its
-  executor thread: the reference generator is part of the 1 kHz loop, and a starved one lets the
-  reference run out.
+  a sample that does not decode is ignored with a throttled warning), and needs no
+  ``use_sim_time`` (default false: no time-source subscription beside its own).
+  ``mode:=realtime`` also asks for ``rt_priority`` (SCHED_FIFO 85, above the controllers) and
+  ``cpus`` ([1], beside the controllers) for its executor thread: the reference generator is
+  part of the 1 kHz loop, and a starved one lets the reference run out.
 """
 
 from __future__ import annotations
