@@ -337,7 +337,7 @@ def test_realtime_status_values_order_and_types():
     run_on_time(st, 3)
     values = st.status_values()
     assert list(values) == ['steps', 'overruns', 'late_commands', 'refused_commands',
-                            'jitter_mean_us',
+                            'reference_missing_steps', 'jitter_mean_us',
                             'jitter_std_us', 'jitter_max_us', 'jitter_p50_us', 'jitter_p99_us',
                             'fresh_command_fraction', 'sim_time_s',
                             f'safe_torque_off_steps/{A}', f'safe_torque_off_steps/{B}']
@@ -394,6 +394,26 @@ def test_realtime_fresh_fraction_command_ages_window_and_verdict():
     assert stats['command_age_steps'] == {'-1': 2, '1': 3, '2': 2, '3': 2, '4': 1}
     assert sum(stats['lateness_us'].values()) == 5
     assert stats['counters'] == st.status_values()
+
+
+def test_realtime_steps_the_reference_does_not_cover_count_against_the_verdict():
+    st, _ = realtime(expected=(A,))
+    st.command(A, 0, 0.0)
+    run_on_time(st, 2)                         # no chunk yet: not counted
+    assert st.uncovered_steps == 0
+    st.cover(5 * STEP)                         # the reference covers stamps 0 .. 4 ms
+    for k in range(2, 10):                     # zero torque, fresh: what a controller sends
+        st.command(A, k * STEP, 0.0)           # once its reference has run out
+        run_on_time(st, 1)
+    assert st.fresh_steps == 10 and st.uncovered_steps == 5  # steps 5 .. 9
+    assert st.status_values()['reference_missing_steps'] == 5
+    verdict = st.verdict(0.01)
+    assert not verdict.ok and verdict.worst_off_fraction == 0.0
+    assert verdict.uncovered_fraction == pytest.approx(0.5)
+    assert verdict.text().endswith('reference missing on 50.00% of steps')
+    assert st.verdict(0.5).ok
+    st.cover(3 * STEP)                         # an older chunk does not shrink the coverage
+    assert st.covered_ns == 5 * STEP
 
 
 def test_realtime_verdict_of_an_empty_run_is_not_under_control():

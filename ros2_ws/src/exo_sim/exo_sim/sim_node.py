@@ -605,7 +605,7 @@ class _Realtime:
         self.node.publish_state()
 
     def on_reference(self, chunk) -> None:
-        pass
+        self.stepper.cover(chunk.end_ns)
 
     def on_command(self, joint: str, stamp: int, effort: float) -> None:
         # the receive time judges a command's age too (no message can latch a joint)

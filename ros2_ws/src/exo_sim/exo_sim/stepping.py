@@ -70,6 +70,13 @@ class _Stepper:
         self.k = 0
         self.started = False
         self.finished = False
+        #: the reference is known up to (excluding) this stamp (None: no chunk yet)
+        self.covered_ns: Optional[int] = None
+
+    def cover(self, end_ns: int) -> None:
+        """Record that the reference is known up to (excluding) ``end_ns``."""
+        if self.covered_ns is None or end_ns > self.covered_ns:
+            self.covered_ns = end_ns
 
     @property
     def stamp_ns(self) -> int:
@@ -176,7 +183,6 @@ class LockstepStepper(_Stepper):
         self.step_timeout = float(step_timeout)
         self.stall_limit = float(stall_limit)
         self.commands: Dict[str, float] = {}
-        self.covered_ns: Optional[int] = None
         #: steps reported slow so far
         self.slow_steps = 0
         self._wait_started: Optional[float] = None
@@ -186,11 +192,6 @@ class LockstepStepper(_Stepper):
         """Start at step 0 with ``plant`` in its initial state; step 0's wait begins at ``now``."""
         self._start(plant)
         self._wait_started = now
-
-    def cover(self, end_ns: int) -> None:
-        """Record that the reference is known up to (excluding) ``end_ns``."""
-        if self.covered_ns is None or end_ns > self.covered_ns:
-            self.covered_ns = end_ns
 
     def offer(self, joint: str, stamp_ns: int, effort: float) -> Offer:
         """Offer a command for ``joint`` answering the state stamped ``stamp_ns``."""
@@ -326,7 +327,9 @@ class Verdict:
     ``fresh_command_fraction``: the fraction of steps on which every expected joint had a fresh
     command; ``worst_joint`` / ``worst_off_fraction``: the joint with the most safe-torque-off
     steps and their fraction; ``limit``: the largest safe-torque-off fraction per joint that
-    still counts as under control.
+    still counts as under control; ``uncovered_fraction``: the fraction of steps whose stamp the
+    reference received by the simulator did not cover (the controllers then command zero
+    torque, which arrives fresh, or nothing), under the same limit.
     """
 
     ok: bool
@@ -334,13 +337,15 @@ class Verdict:
     worst_joint: str
     worst_off_fraction: float
     limit: float
+    uncovered_fraction: float = 0.0
 
     def text(self) -> str:
         """Return the one-line verdict the simulator logs at the end of a run."""
         head = 'under control' if self.ok else 'NOT under control'
         return (f'realtime verdict: {head}: fresh commands on {self.fresh_command_fraction:.2%} '
                 f'of steps; worst joint {self.worst_joint}: safe torque off on '
-                f'{self.worst_off_fraction:.2%} of steps (limit {self.limit:.2%})')
+                f'{self.worst_off_fraction:.2%} of steps (limit {self.limit:.2%}); reference '
+                f'missing on {self.uncovered_fraction:.2%} of steps')
 
 
 class RealtimeStepper(_Stepper):
@@ -386,6 +391,8 @@ class RealtimeStepper(_Stepper):
         self.steps = 0
         self.overruns = 0
         self.late_commands = 0
+        #: steps whose stamp the reference did not cover (counted once a chunk has arrived)
+        self.uncovered_steps = 0
         self.jitter = JitterStats()
         #: steps with zero torque because the command was missing, stale or non-finite
         self.safe_off_steps: Dict[str, int] = dict.fromkeys(self.expected, 0)
@@ -510,6 +517,9 @@ class RealtimeStepper(_Stepper):
         if self._prev_start is not None and start - self._prev_start > 2 * self.dt:
             self.overruns += 1
         self._prev_start = start
+        covered = self.covered_ns
+        if covered is not None and covered <= self.stamp_ns:
+            self.uncovered_steps += 1
         self.plant.step(self.torques(start))
         self.k += 1
         self.steps += 1
@@ -540,6 +550,9 @@ class RealtimeStepper(_Stepper):
         """
         Judge the run: under control when no expected joint had safe torque off on more steps.
 
+        Nor may more steps than that lack the reference (:meth:`cover`; a stepper never given a
+        chunk does not count them).
+
         Parameters
         ----------
         limit : float
@@ -550,15 +563,18 @@ class RealtimeStepper(_Stepper):
         n = max(self.steps, 1)
         worst = max(self.expected, key=lambda j: self.safe_off_steps[j])
         worst_fraction = self.safe_off_steps[worst] / n
-        return Verdict(ok=bool(self.steps) and worst_fraction <= limit,
+        uncovered = self.uncovered_steps / n
+        return Verdict(ok=bool(self.steps) and worst_fraction <= limit and uncovered <= limit,
                        fresh_command_fraction=self.fresh_command_fraction(),
-                       worst_joint=worst, worst_off_fraction=worst_fraction, limit=float(limit))
+                       worst_joint=worst, worst_off_fraction=worst_fraction, limit=float(limit),
+                       uncovered_fraction=uncovered)
 
     def status_values(self) -> Dict[str, float]:
         """Return the counters published on ``/sim/status`` and logged at exit, in this order."""
         out: Dict[str, float] = {'steps': self.steps, 'overruns': self.overruns,
                                  'late_commands': self.late_commands,
-                                 'refused_commands': sum(self.refused.values())}
+                                 'refused_commands': sum(self.refused.values()),
+                                 'reference_missing_steps': self.uncovered_steps}
         out.update(self.jitter.figures())
         out['fresh_command_fraction'] = round(self.fresh_command_fraction(), 6)
         out['sim_time_s'] = self.sim_time_s
