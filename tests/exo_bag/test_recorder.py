@@ -52,8 +52,8 @@ if TXT:
     pubs['/txt'] = node.create_publisher(String, '/txt', deep)
 clock_pub = node.create_publisher(Clock, '/clock', deep) if CLOCK else None
 
-def wait_matched(pubs):
-    while not all(p.get_subscription_count() > 0 for p in pubs):
+def wait_matched(pubs, least=1):
+    while not all(p.get_subscription_count() >= least for p in pubs):
         time.sleep(0.01)
 
 def js(i):
@@ -68,7 +68,11 @@ def clock(i):
     c.clock.sec, c.clock.nanosec = 100 + i // 1000, (i % 1000) * 1_000_000
     return c
 
-wait_matched(list(pubs.values()) + ([clock_pub] if clock_pub else []))
+wait_matched(list(pubs.values()))
+if clock_pub:
+    # a sim-time recorder has two /clock subscriptions: the recorded topic and its time
+    # source; before the second matches, every message would be stamped 0
+    wait_matched([clock_pub], 2)
 t0 = time.monotonic()
 for i in range(N):
     if clock_pub:
