@@ -317,6 +317,23 @@ def process_exit_codes(lines: List[str]) -> Dict[str, int]:
     return codes
 
 
+def workspace_error(prog: str) -> Optional[str]:
+    """Return the one-line usage error when ``ros2`` or the workspace is missing, else None."""
+    if shutil.which('ros2') is None or 'EXO_ROOT' not in os.environ:
+        return (f'{prog}: error: the ros2 command and the workspace are not on this shell: '
+                'source env.sh first')
+    return None
+
+
+def make_log_dir(path: Optional[str]) -> Optional[Path]:
+    """``--log-dir``: the folder (created) or None."""
+    if not path:
+        return None
+    log_dir = Path(path)
+    log_dir.mkdir(parents=True, exist_ok=True)
+    return log_dir
+
+
 def uptime_line() -> str:
     """``uptime``'s output (the load averages of the shared machine), or os.getloadavg()."""
     try:
@@ -641,13 +658,11 @@ def main(args=None) -> int:
         print('bench_graph.py: error: --sim-seconds and --timeout must be > 0, --repeats >= 1',
               file=sys.stderr)
         return 2
-    if shutil.which('ros2') is None or 'EXO_ROOT' not in os.environ:
-        print('bench_graph.py: error: the ros2 command and the workspace are not on this '
-              'shell: source env.sh first', file=sys.stderr)
+    error = workspace_error('bench_graph.py')
+    if error:
+        print(error, file=sys.stderr)
         return 2
-    log_dir = Path(ns.log_dir) if ns.log_dir else None
-    if log_dir is not None:
-        log_dir.mkdir(parents=True, exist_ok=True)
+    log_dir = make_log_dir(ns.log_dir)
     start_line = machine_line()
     start_uptime = uptime_line()
     start_tree = tree_state()

@@ -66,9 +66,10 @@ from typing import Dict, List, Optional
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from bench_graph import (dump_stacks, launched_pids, machine_line, parse_log,  # noqa: E402
-                         Proc, process_exit_codes, recorder_table, ros_env, short_topics,
-                         tree_state, uptime_line, verdict_of, warnings_of)
+from bench_graph import (dump_stacks, launched_pids, machine_line, make_log_dir,  # noqa: E402
+                         parse_log, Proc, process_exit_codes, recorder_table, ros_env,
+                         short_topics, tree_state, uptime_line, verdict_of, warnings_of,
+                         workspace_error)
 
 #: case -> (mode, layout, record)
 CASES = {
@@ -722,13 +723,11 @@ def main(args=None) -> int:
         print('bench_realtime.py: error: --duration and --timeout must be > 0, --repeats >= 1',
               file=sys.stderr)
         return 2
-    if shutil.which('ros2') is None or 'EXO_ROOT' not in os.environ:
-        print('bench_realtime.py: error: the ros2 command and the workspace are not on this '
-              'shell: source env.sh first', file=sys.stderr)
+    error = workspace_error('bench_realtime.py')
+    if error:
+        print(error, file=sys.stderr)
         return 2
-    log_dir = Path(ns.log_dir) if ns.log_dir else None
-    if log_dir is not None:
-        log_dir.mkdir(parents=True, exist_ok=True)
+    log_dir = make_log_dir(ns.log_dir)
     uptimes = {'start': uptime_line()}
     start_line = machine_line()
     trees = {'start': tree_state()}
