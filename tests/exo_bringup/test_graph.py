@@ -110,19 +110,14 @@ def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
     switch_length = load_gait_config(gait_file)[1]['transient']
     try:
         graph.wait_for_line(r'discovery complete: simulation starts')
-
-        def now():
-            clocks = obs.get(contract.CLOCK_TOPIC)
-            return clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9 if clocks else -1.0
-
-        obs.wait_until(lambda: now() >= 0.3, what='sim time 0.3 s')
+        obs.wait_until(lambda: obs.sim_time() >= 0.3, what='sim time 0.3 s')
         obs.publish(contract.INTENTION_TOPIC, String(data='medium'), graph_qos.INTENTION_QOS)
         graph.wait_for_line(r"refusing intention 'medium': accepted values are fast, slow")
-        obs.wait_until(lambda: now() >= 0.5, what='sim time 0.5 s')
+        obs.wait_until(lambda: obs.sim_time() >= 0.5, what='sim time 0.5 s')
         # readiness by first message: the latched mode reaches the observer once discovered
         obs.wait_until(lambda: obs.get(contract.MODE_TOPIC), timeout=30, what='the latched /gait/mode')
         assert [m.data for m in obs.get(contract.MODE_TOPIC)] == ['slow']
-        sent_at = now()
+        sent_at = obs.sim_time()
         obs.publish(contract.INTENTION_TOPIC, String(data='fast'), graph_qos.INTENTION_QOS)
         line = graph.wait_for_line(r'switch to fast mode scheduled at t = ([0-9.]+) s '
                                    r'\(intention received at t = ([0-9.]+) s\)')
@@ -131,7 +126,8 @@ def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
         obs.wait_until(lambda: [m.data for m in obs.get(contract.MODE_TOPIC)][-1:] == ['fast'],
                        timeout=300, what='/gait/mode fast')
         # some fast-mode reference too, then stop
-        obs.wait_until(lambda: now() >= ts + switch_length + 0.5, what='0.5 s of fast mode')
+        obs.wait_until(lambda: obs.sim_time() >= ts + switch_length + 0.5,
+                       what='0.5 s of fast mode')
         code = graph.stop(timeout=60)
     finally:
         graph.kill_group()

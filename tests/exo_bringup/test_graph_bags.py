@@ -19,7 +19,7 @@ import yaml
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-from graph import launch
+from graph import launch, loss_table, module_domain
 
 from exo_control import experiment
 from exo_bag import message_definition, open_bag
@@ -38,21 +38,12 @@ PER_STEP = ([contract.CLOCK_TOPIC, contract.JOINT_STATES_TOPIC]
             + [contract.controller_state_topic(j) for j in ACTUATED_JOINTS])
 
 
-def _domain(config) -> int:
-    """A fresh ROS domain from tests/conftest.py's allocator (for module-scoped graphs)."""
-    for plugin in config.pluginmanager.get_plugins():
-        allocate = getattr(plugin, 'next_domain_id', None)
-        if callable(allocate):
-            return allocate()
-    raise RuntimeError('tests/conftest.py next_domain_id not found')
-
-
 @pytest.fixture(scope='module')
 def graph(tmp_path_factory, request):
     """(bag folder, launch output) of the recorded 8 s lockstep run."""
     out = tmp_path_factory.mktemp('paper') / 'paper'
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv('ROS_DOMAIN_ID', str(_domain(request.config)))
+        mp.setenv('ROS_DOMAIN_ID', str(module_domain(request.config)))
         run = launch(f'duration:={DURATION}', f'switch_at:={SWITCH_AT}', 'record:=true',
                      f'bag:={out}', name='graph')
         try:
@@ -103,18 +94,6 @@ def _cdr_stamp(data):
     return sec * 1_000_000_000 + nanosec
 
 
-def _loss_table(output):
-    """``{topic: (count, lost)}`` from the recorder's closing table in the launch output."""
-    table = {}
-    for line in output.splitlines():
-        if '[recorder]: /' not in line:
-            continue
-        fields = line.split(']: ', 1)[1].split()
-        if len(fields) == 3:
-            table[fields[0]] = (int(fields[1]), fields[2])
-    return table
-
-
 def _stamp(msg):
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
@@ -143,7 +122,7 @@ def test_counts_stamps_and_nothing_lost(graph, graph_messages):
     with open_bag(out) as reader:
         topics = reader.topics
         total = reader.message_count
-    table = _loss_table(output)
+    table = loss_table(output)
     assert set(table) == set(topics)
     lost = {t: n for t, (_, n) in table.items() if n != '0'}
     assert not lost, f'the recorder lost messages: {lost}'

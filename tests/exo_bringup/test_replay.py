@@ -16,7 +16,7 @@ import subprocess
 
 import pytest
 
-from graph import ROS2, launch
+from graph import launch, module_domain, ROS2
 from procs import Process
 
 from exo_bringup import replay
@@ -31,15 +31,6 @@ GRAPH_STEPS = 500
 _DIFF = re.compile(r'^replay: DIFFERENCE at step (\d+) \(t = ([0-9.]+) s\) joint (\w+): '
                    r'recorded (\S+), replayed (\S+?)(?: \(\d+ of \d+ joints differ at this '
                    r'step\))?$')
-
-
-def _domain(config) -> int:
-    """A fresh ROS domain from tests/conftest.py's allocator (for module-scoped graphs)."""
-    for plugin in config.pluginmanager.get_plugins():
-        allocate = getattr(plugin, 'next_domain_id', None)
-        if callable(allocate):
-            return allocate()
-    raise RuntimeError('tests/conftest.py next_domain_id not found')
 
 
 def _replay(*args, name='replay'):
@@ -79,7 +70,7 @@ def graph_bag(tmp_path_factory, request):
     """A lockstep graph run (mfc, 0.5 s, switch at 0.2 s) recorded with record:=true."""
     out = tmp_path_factory.mktemp('graph') / 'bag'
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv('ROS_DOMAIN_ID', str(_domain(request.config)))
+        mp.setenv('ROS_DOMAIN_ID', str(module_domain(request.config)))
         run = launch(f'duration:={GRAPH_SECONDS}', 'switch_at:=0.2', 'controller:=mfc',
                      'record:=true', f'bag:={out}', name='graph')
         code = _finish(run)

@@ -22,7 +22,7 @@ import sys
 import time
 
 import pytest
-from graph import launch
+from graph import launch, loss_table, module_domain
 from procs import Process
 from ros2cli import ROS2, run_ros2
 
@@ -173,15 +173,6 @@ def _one_line(process, pattern):
     assert len(lines) == 1, f'{process.name}: want one line matching {pattern!r}:\n' \
                             f'{process.output}'
     return lines[0]
-
-
-def _domain(config) -> int:
-    """A fresh ROS domain from tests/conftest.py's allocator (for module-scoped graphs)."""
-    for plugin in config.pluginmanager.get_plugins():
-        allocate = getattr(plugin, 'next_domain_id', None)
-        if callable(allocate):
-            return allocate()
-    raise RuntimeError('tests/conftest.py next_domain_id not found')
 
 
 def _mount_tmpfs(path, options):
@@ -385,17 +376,6 @@ def test_recorder_started_late_gets_the_transient_local_history(tmp_path, ros_do
     assert stamps == [k * STEP_NS for k in range(n)]
 
 
-def _loss_table(output):
-    table = {}
-    for line in output.splitlines():
-        if '[recorder]: /' not in line:
-            continue
-        fields = line.split(']: ', 1)[1].split()
-        if len(fields) == 3:
-            table[fields[0]] = (int(fields[1]), fields[2])
-    return table
-
-
 @pytest.mark.slow
 def test_lockstep_bag_is_complete_beside_cpu_hogs(tmp_path, ros_domain_id):
     steps = 500
@@ -422,7 +402,7 @@ def test_lockstep_bag_is_complete_beside_cpu_hogs(tmp_path, ros_domain_id):
     stamps = [int.from_bytes(d[4:8], 'little') * 10 ** 9 + int.from_bytes(d[8:12], 'little')
               for d in states]
     assert stamps == [k * STEP_NS for k in range(steps)]
-    lost = {t: n for t, (_, n) in _loss_table(run.output).items() if n != '0'}
+    lost = {t: n for t, (_, n) in loss_table(run.output).items() if n != '0'}
     assert not lost, lost
 
 
@@ -466,7 +446,7 @@ def graph_bag(tmp_path_factory, request):
     """A recorded 1 s lockstep graph bag (every topic: 1000 /joint_states)."""
     out = tmp_path_factory.mktemp('graph1s') / 'graph'
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv('ROS_DOMAIN_ID', str(_domain(request.config)))
+        mp.setenv('ROS_DOMAIN_ID', str(module_domain(request.config)))
         run = launch('duration:=1.0', 'record:=true', f'bag:={out}', name='graph')
         try:
             code = run.wait(timeout=900)

@@ -55,10 +55,6 @@ def test_bad_intentions_are_refused_throttled_and_fast_still_switches(ros_domain
     graph = launch('controller:=mfc', 'wait_for:=test_observer')
     publisher = None
 
-    def now():
-        clocks = obs.get(contract.CLOCK_TOPIC)
-        return clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9 if clocks else -1.0
-
     def modes():
         return [m.data for m in obs.get(contract.MODE_TOPIC)]
 
@@ -75,7 +71,7 @@ def test_bad_intentions_are_refused_throttled_and_fast_still_switches(ros_domain
 
     try:
         graph.wait_for_line(r'discovery complete: simulation starts')
-        obs.wait_until(lambda: now() >= 0.1, what='sim time 0.1 s')
+        obs.wait_until(lambda: obs.sim_time() >= 0.1, what='sim time 0.1 s')
         obs.wait_until(lambda: modes() == ['slow'], timeout=30, what='the latched /gait/mode')
         publisher = obs.publish(contract.INTENTION_TOPIC, String(data='FAST'),
                                 graph_qos.INTENTION_QOS)
@@ -90,7 +86,7 @@ def test_bad_intentions_are_refused_throttled_and_fast_still_switches(ros_domain
                                 r'accepted values are fast, slow')
         # the flood: 3000 bad values at about 1 kHz (paced by the wall clock)
         lines_before = len(_gait_lines(graph.output))
-        sim_before = now()
+        sim_before = obs.sim_time()
         start = time.monotonic()
         for i in range(FLOOD):
             while time.monotonic() < start + i / FLOOD_RATE_HZ:
@@ -99,11 +95,12 @@ def test_bad_intentions_are_refused_throttled_and_fast_still_switches(ros_domain
         flood_s = time.monotonic() - start
         # the graph still steps, and the last flood values reach the node: a refusal line
         # after the flood (re-sent until the throttle lets it through)
-        obs.wait_until(lambda: now() > sim_before + 0.1, what='the graph stepping after the flood')
+        obs.wait_until(lambda: obs.sim_time() > sim_before + 0.1,
+                       what='the graph stepping after the flood')
         send_until_logged('after the flood', r"refusing intention 'after the flood'")
         assert modes() == ['slow'], modes()
         assert 'switch to fast mode scheduled' not in graph.output
-        sent_at = now()
+        sent_at = obs.sim_time()
         publisher.publish(String(data='fast'))
         line = graph.wait_for_line(r'switch to fast mode scheduled at t = ([0-9.]+) s '
                                    r'\(intention received at t = ([0-9.]+) s\)')

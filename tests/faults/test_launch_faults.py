@@ -117,11 +117,8 @@ def _kill_during_the_run(domain, target, *args):
     graph = launch(*args)
     try:
         graph.wait_for_line(r'discovery complete: simulation starts')
-
-        def now():
-            clocks = obs.get(contract.CLOCK_TOPIC)
-            return clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9 if clocks else -1.0
-        obs.wait_until(lambda: now() >= 0.2, what='sim time 0.2 s (the graph is stepping)')
+        obs.wait_until(lambda: obs.sim_time() >= 0.2,
+                       what='sim time 0.2 s (the graph is stepping)')
         pids = _pids(graph.output)
         victim = next(name for name in pids if re.fullmatch(rf'{target}-\d+', name))
         os.kill(pids[victim], signal.SIGKILL)

@@ -32,6 +32,27 @@ def experiment_states(tmp_path, duration, switch_at=None, controller='mfanftsmc'
                 for m in bag.messages(topics=['/joint_states'])]
 
 
+def loss_table(output):
+    """``{topic: (count, lost)}`` from the recorder's closing table in a process's output."""
+    table = {}
+    for line in output.splitlines():
+        if '[recorder]: /' not in line:
+            continue
+        fields = line.split(']: ', 1)[1].split()
+        if len(fields) == 3:
+            table[fields[0]] = (int(fields[1]), fields[2])
+    return table
+
+
+def module_domain(config) -> int:
+    """A fresh ROS domain from tests/conftest.py's allocator (for module-scoped graphs)."""
+    for plugin in config.pluginmanager.get_plugins():
+        allocate = getattr(plugin, 'next_domain_id', None)
+        if callable(allocate):
+            return allocate()
+    raise RuntimeError('tests/conftest.py next_domain_id not found')
+
+
 def ros2_run(name, pkg, exe, *args):
     return Process(ROS2 + ['run', pkg, exe, *args], name=name, new_session=True)
 
@@ -86,6 +107,11 @@ class Observer:
             with self.lock:
                 self.messages[topic].append(msg)
         self.node.create_subscription(msg_type, topic, cb, qos, raw=raw)
+
+    def sim_time(self, topic='/clock'):
+        """The newest ``/clock`` this observer recorded (s), -1.0 before the first."""
+        clocks = self.get(topic)
+        return clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9 if clocks else -1.0
 
     def get(self, topic):
         with self.lock:
