@@ -20,6 +20,14 @@ unset ROS_LOCALHOST_ONLY
 unset ROS_STATIC_PEERS
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# Numerics: the same BLAS kernels on every x86-64 CPU with AVX2 + FMA. OpenBLAS otherwise picks
+# them by CPU (SkylakeX with AVX-512, Zen or Haswell without), and their last digits differ:
+# enough to change a tune's trials after its first run near instability. Read once, when numpy
+# loads (exo_graph/numerics.py reports what a process got).
+if [ -z "${OPENBLAS_CORETYPE:-}" ] && [ "$(uname -m)" = x86_64 ] \
+    && grep -qw avx2 /proc/cpuinfo 2>/dev/null && grep -qw fma /proc/cpuinfo 2>/dev/null; then
+  export OPENBLAS_CORETYPE=Haswell
+fi
 export PYTHONUNBUFFERED=1
 export MPLBACKEND=Agg
 export EXO_ROOT="$_exo_root"

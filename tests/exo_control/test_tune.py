@@ -163,17 +163,49 @@ def test_same_seed_gives_the_same_best_and_resume_continues(tmp_path, capsys):
     assert math.isclose(summary['best']['objective'], float(best['objective']))
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize('law', LAWS)
-def test_committed_tuned_gains_reproduce_the_start_of_their_trial_sequence(tmp_path, law):
-    """Re-run the first 2 trials of the committed rehab tune (full 8 s runs)."""
-    gains = tuned_gains_path('rehab', law)
-    committed = gains.with_suffix('.trials.csv')
-    header = gains.read_text().splitlines()[:3]
+#: Relative tolerance of a committed trial re-run on another machine of this kind. With the
+#: BLAS kernels env.sh pins (exo_graph.numerics) the digits are the same on every AVX2 CPU;
+#: without the pin, a well-conditioned run moves in its 13th-15th digit (measured: tde2's Table
+#: 3 start 3.5e-15 relative, nftsmc's trial 1 1.4e-13, mfc's best 2e-16 between OpenBLAS's
+#: SkylakeX and Haswell kernels).
+REPRODUCE_RTOL = 1e-9
+#: CSV columns whose values a run computes (compared within REPRODUCE_RTOL).
+_VALUE_COLUMNS = ('objective', 'max_ankle_error_m', 'limit_time_s', 'tau_tv_per_s',
+                  'max_joint_error_rad')
+
+
+def _tune_args(law):
+    """The committed tune's command line (its gains file's header), without ``--out DIR``."""
+    header = tuned_gains_path('rehab', law).read_text().splitlines()[:3]
     command = next(line for line in header if line.startswith('# Command: '))
     args = command.split('ros2 run exo_control tune ', 1)[1].split()
     assert args[-2:] == ['--out', 'DIR']
-    args = args[:-2]
+    return args[:-2]
+
+
+def _well_conditioned(row):
+    """
+    Whether a committed trial is far from instability: it succeeded and never hit a limit.
+
+    A trial at the torque limit is near instability, and there a last-digit difference grows
+    (measured between two BLAS kernels: mfc's trial 1 objective moves 0.11 %, mfanftsmc's trial
+    1 succeeds under one and fails under the other).
+    """
+    return row['status'] == 'ok' and float(row['limit_time_s']) == 0.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('law', LAWS)
+def test_committed_tune_draws_the_same_first_trials(tmp_path, law):
+    """
+    Re-run the first 2 trials of the committed rehab tune (full 8 s runs).
+
+    What no CPU changes is compared exactly: the parameters the seeded sampler drew (trial 0 is
+    the start file's values, trial 1 the first random draw). A well-conditioned trial's status
+    and values must agree within REPRODUCE_RTOL; a trial near instability is compared by its
+    parameters only.
+    """
+    args = _tune_args(law)
     seed = args[args.index('--seed') + 1]
     start = args[args.index('--start') + 1]
     assert start == 'table3'
@@ -181,12 +213,49 @@ def test_committed_tuned_gains_reproduce_the_start_of_their_trial_sequence(tmp_p
                       '--start', start, '--workers', '1', '--out', str(tmp_path / 'out'),
                       '--quiet'])
     assert code == 0 or code == 1  # 1: no trial succeeded among the first two (allowed)
-    fresh, old = _rows(tmp_path / 'out' / 'trials.csv'), _rows(committed)[:2]
-    drop = ('wall_s',)
-    assert [{k: v for k, v in r.items() if k not in drop} for r in fresh] == \
-        [{k: v for k, v in r.items() if k not in drop} for r in old]
-    # the committed file's header states the objective value of its best trial
-    best = min((r for r in _rows(committed) if r['status'] == 'ok'),
-               key=lambda r: float(r['objective']))
-    assert f"best trial {best['trial']}: objective {float(best['objective']):.6g}" in \
-        '\n'.join(header)
+    fresh = _rows(tmp_path / 'out' / 'trials.csv')
+    old = _rows(tuned_gains_path('rehab', law).with_suffix('.trials.csv'))[:2]
+    params = tune.parameter_names(law)
+    assert [[r[p] for p in params] for r in fresh] == [[r[p] for p in params] for r in old]
+    assert [r['trial'] for r in fresh] == [r['trial'] for r in old]
+    for new, committed in zip(fresh, old):
+        if not _well_conditioned(committed):
+            continue
+        assert new['status'] == committed['status'], (law, committed['trial'])
+        for column in _VALUE_COLUMNS:
+            assert math.isclose(float(new[column]), float(committed[column]),
+                                rel_tol=REPRODUCE_RTOL), (law, committed['trial'], column)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('law', LAWS)
+def test_committed_tuned_gains_reproduce_their_best_objective(law):
+    """
+    The committed gains file, run again, gives the objective its header and trials.csv state.
+
+    The gains are what a user loads (``--gains``, ``gains_file:=``), so this runs the file
+    itself, not the trial's parameters. Within REPRODUCE_RTOL on any machine of this kind with
+    the pinned BLAS kernels (a tune's best trial can be near instability: tde2's earlier best
+    moved 8.5 % between two kernels, which is why the kernels are pinned).
+    """
+    from exo_control.experiment import compute_metrics, Experiment
+    from exo_graph.numerics import blas_core, PINNED_CORE
+    assert blas_core() == PINNED_CORE, (
+        f'OpenBLAS computes with {blas_core()} kernels here, not the pinned {PINNED_CORE}: run '
+        'the tests through scripts/test.sh (env.sh sets OPENBLAS_CORETYPE)')
+    path = tuned_gains_path('rehab', law)
+    header = '\n'.join(path.read_text().splitlines()[:3])
+    rows = _rows(path.with_suffix('.trials.csv'))
+    best = min((r for r in rows if r['status'] == 'ok'), key=lambda r: float(r['objective']))
+    assert f"best trial {best['trial']}: objective {float(best['objective']):.6g}" in header
+    args = _tune_args(law)
+    duration = float(args[args.index('--duration') + 1]) if '--duration' in args else 8.0
+    switch_at = float(args[args.index('--switch-at') + 1]) if '--switch-at' in args else 4.0
+    with Experiment(controller=law, scenario='rehab', duration=duration, switch_at=switch_at,
+                    gains_path=path) as exp:
+        metrics = compute_metrics(exp, exp.run())
+    terms = tune.objective_terms(metrics)
+    assert math.isclose(tune.objective_value(**terms), float(best['objective']),
+                        rel_tol=REPRODUCE_RTOL), (law, tune.objective_value(**terms), best)
+    for column, value in terms.items():
+        assert math.isclose(value, float(best[column]), rel_tol=REPRODUCE_RTOL), (law, column)

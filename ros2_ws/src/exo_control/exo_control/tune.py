@@ -202,6 +202,7 @@ def run_trial(spec: Mapping) -> dict:
     import numpy as np
     from exo_control.experiment import Experiment, ExperimentError, compute_metrics
     from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, load_joint_limits
+    from exo_graph.numerics import blas_core
     t0 = time.perf_counter()
     result = {'status': 'fail', 'objective': None, 'max_ankle_error_m': None,
               'limit_time_s': None, 'tau_tv_per_s': None, 'max_joint_error_rad': None,
@@ -240,6 +241,7 @@ def run_trial(spec: Mapping) -> dict:
     except Unstable as exc:
         result['reason'] = str(exc)
     result['wall_s'] = time.perf_counter() - t0
+    result['blas_core'] = blas_core()
     return result
 
 
@@ -495,7 +497,7 @@ def _drive(ray, study, dists, spec_base, ns, remaining, name, finished):
                 result = {'status': 'fail', 'objective': None, 'wall_s': float('nan'),
                           'reason': f'worker error: {last}'}
             for key in ('status', 'max_ankle_error_m', 'limit_time_s', 'tau_tv_per_s',
-                        'max_joint_error_rad', 'wall_s', 'reason'):
+                        'max_joint_error_rad', 'wall_s', 'reason', 'blas_core'):
                 trial.set_user_attr(key, result.get(key))
             if result['status'] == 'ok':
                 study.tell(trial, result['objective'])
@@ -540,6 +542,17 @@ def command_line(ns) -> str:
     return ' '.join(parts) + ' --out DIR'
 
 
+def _numerics(trials) -> str:
+    """Describe the BLAS kernels the trials computed with (:mod:`exo_graph.numerics`)."""
+    from exo_graph.numerics import describe, PINNED_CORE
+    cores = sorted({t.user_attrs['blas_core'] for t in trials if t.user_attrs.get('blas_core')})
+    if len(cores) > 1:
+        return (f'BLAS: trials ran on different OpenBLAS kernels ({", ".join(cores)}): their '
+                f'last digits differ (pin {PINNED_CORE} on every node of the cluster)')
+    return describe().rstrip('.') if not cores or cores == [PINNED_CORE] else (
+        f'BLAS: OpenBLAS {cores[0]} kernels, not the pinned {PINNED_CORE}')
+
+
 def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> None:
     """trials.csv, best.yaml, convergence.png and tune.json from the study."""
     import optuna
@@ -566,6 +579,9 @@ def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> 
                'objective': 'max_ankle_error_mm + 20 mm/s * limit_time_s + '
                             '0.002 mm s/(N m) * tau_tv_per_s + 100 mm/rad * max_joint_error_rad',
                'start_gains': str(resolved['start']),
+               'numerics': _numerics(trials),
+               'blas_cores': sorted({t.user_attrs['blas_core'] for t in trials
+                                     if t.user_attrs.get('blas_core')}),
                'best': None}
     if best is not None:
         header = '\n'.join([
@@ -584,6 +600,7 @@ def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> 
             if ns.duration == 8.0 else
             f'Objective as above over a {ns.duration:g} s run.',
             f'Start gains (trial 0 and every gain not searched): {resolved["start"].name}.',
+            f'Numerics: {_numerics(trials)}.',
             f'Written {datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}.',
         ])
         doc = gains_doc_with(resolved['base_doc'], law, best.params)

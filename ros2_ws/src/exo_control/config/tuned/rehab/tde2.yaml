@@ -1,9 +1,10 @@
 # Gains of tde2 for the rehab scenario, found by the gain tuner (exo_control.tune).
-# Command: ros2 run exo_control tune --controller tde2 --scenario rehab --trials 150 --seed 1 --workers 2 --start table3 --out DIR
-# Seed 1, 150 trials; best trial 137: objective 8.82799 (max ankle error 5.266 mm, 0.045 s at the torque limit, torque TV 986.1 N m/s per joint, largest joint error 0.006902 rad).
+# Command: ros2 run exo_control tune --controller tde2 --scenario rehab --trials 150 --seed 1 --workers 1 --start table3 --out DIR
+# Seed 1, 150 trials; best trial 143: objective 9.67611 (max ankle error 5.658 mm, 0.034 s at the torque limit, torque TV 1285 N m/s per joint, largest joint error 0.00768 rad).
 # Objective: 1000 * max ankle error (m, both feet, D-H y and z) + 20 * seconds at the torque limit (all joints) + 0.002 * torque TV (N m/s, joint mean) + 100 * largest joint error (rad); 8 s run with the switch at 4 s.
 # Start gains (trial 0 and every gain not searched): controllers.yaml.
-# Written 2026-12-15 03:38 UTC.
+# Numerics: BLAS: OpenBLAS Haswell kernels (pinned: the same digits on every AVX2 CPU).
+# Written 2026-12-19 21:08 UTC.
 version: 1
 defaults:
   p: 5
@@ -25,8 +26,8 @@ columns:
     sigma1: 10.0
     sigma2: 15.0
     tau_max: 120.0
-    tde2: {m_bar: 0.6239689003001925, sigma1: 9.812929515836643, sigma2: 1.040226290590059, lambda: 0.10415099007247064,
-      E_hat_max: 0.228254978172049, leakage: 14.227854776177722}
+    tde2: {m_bar: 0.6773695917864103, sigma1: 12.509378108004801, sigma2: 6.893297427493292, lambda: 0.06484348973510959,
+      E_hat_max: 2.5217752574436894, leakage: 2.0663009380016164}
   hip_ei:
     alpha: 1.0
     Kp: 20.0
@@ -34,8 +35,8 @@ columns:
     sigma1: 10.0
     sigma2: 10.0
     tau_max: 120.0
-    tde2: {m_bar: 0.016128986730050802, sigma1: 0.7070788563039925, sigma2: 0.001014085593994012, lambda: 5.306785691857585,
-      E_hat_max: 10.123788297354933, leakage: 3.1943707735036817}
+    tde2: {m_bar: 0.0027345662527650944, sigma1: 0.014869886547920545, sigma2: 0.002765953206028375, lambda: 51.44842524539852,
+      E_hat_max: 0.030992851688953653, leakage: 30.53815934805478}
   hip_fe:
     alpha: 1.0
     Kp: 15.0
@@ -43,8 +44,8 @@ columns:
     sigma1: 20.0
     sigma2: 40.0
     tau_max: 120.0
-    tde2: {m_bar: 0.040608419201773084, sigma1: 5.880079130114928, sigma2: 0.0019251348829461695, lambda: 44.17368289733954,
-      E_hat_max: 0.4503389159169128, leakage: 20.020443103539506}
+    tde2: {m_bar: 0.22077805992856267, sigma1: 0.4213565601614062, sigma2: 0.008694124614198299, lambda: 13.079327403849474,
+      E_hat_max: 0.0021507637705678517, leakage: 0.3036669835463027}
   knee_fe:
     alpha: 1.0
     Kp: 10.0
@@ -52,8 +53,8 @@ columns:
     sigma1: 40.0
     sigma2: 20.0
     tau_max: 120.0
-    tde2: {m_bar: 0.14268127670638217, sigma1: 17.316879470830603, sigma2: 0.04225548566279798, lambda: 0.38370454509483004,
-      E_hat_max: 43.52325510543201, leakage: 0.016607308150901133}
+    tde2: {m_bar: 0.17295728726468715, sigma1: 13.660030830887457, sigma2: 0.08399365088044179, lambda: 0.7117592395200673,
+      E_hat_max: 0.42896841663309004, leakage: 0.03961255661830618}
   ankle_fe:
     alpha: 10.0
     Kp: 50.0
@@ -61,8 +62,8 @@ columns:
     sigma1: 80.0
     sigma2: 50.0
     tau_max: 80.0
-    tde2: {m_bar: 0.011755356232447953, sigma1: 0.03493013004099446, sigma2: 0.002332285746489938, lambda: 26.008668858092104,
-      E_hat_max: 0.1255823382003042, leakage: 0.016936824463775424}
+    tde2: {m_bar: 0.0287721343736564, sigma1: 0.03442773907950052, sigma2: 0.002619571202053399, lambda: 10.546086618696359,
+      E_hat_max: 53.61983612443468, leakage: 0.018124467258204137}
 joints:
   left_hip_aa: {}
   left_hip_ei: {}
