@@ -74,9 +74,29 @@ def _fifo(priority: int, whole_process: bool) -> Setting:
     return Setting(True, f'SCHED_FIFO priority {priority} ({_who(whole_process)})')
 
 
+def _allowed_cpus() -> set:
+    """
+    Return the CPUs this process may be pinned to (its cgroup's), not only those it runs on.
+
+    A thread's own affinity is no guide: after ``whole_process`` pinned every thread to one
+    CPU, the simulator's stepping thread must still be able to move to another.
+    """
+    try:
+        text = open('/sys/fs/cgroup/cpuset.cpus.effective', encoding='ascii').read().strip()
+        cpus = set()
+        for part in text.split(','):
+            low, _, high = part.partition('-')
+            cpus.update(range(int(low), int(high or low) + 1))
+        if cpus:
+            return cpus
+    except (OSError, ValueError):
+        pass
+    return set(range(os.cpu_count() or 1))
+
+
 def _affinity(cpus: Sequence[int], whole_process: bool) -> Setting:
     try:
-        available = os.sched_getaffinity(0)
+        available = _allowed_cpus()
         wanted = {c for c in cpus if c in available}
         if not wanted:
             return Setting(False, f'CPU affinity {sorted(cpus)}: none of these CPUs is '

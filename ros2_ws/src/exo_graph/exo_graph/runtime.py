@@ -113,6 +113,22 @@ def declare_realtime(node, *, priority: int, cpus: Sequence[int], what: str,
     return out
 
 
+def log_outcome(logger, ok: bool, text: str, *, failure: str = 'warning') -> None:
+    """
+    Log ``text`` at info when ``ok``, else as a warning (or ``failure='error'``).
+
+    From two call sites: rclpy's logger refuses a severity that changes between calls from one
+    line (``ValueError: Logger severity cannot be changed between calls``), which a
+    ``(log.info if ok else log.warning)(text)`` line raises the first time both happen.
+    """
+    if ok:
+        logger.info(text)
+    elif failure == 'error':
+        logger.error(text)
+    else:
+        logger.warning(text)
+
+
 def _ros_args(argv: Sequence[str]) -> List[List[str]]:
     """Return the ``--ros-args ... [--]`` sections of ``argv``."""
     sections, current = [], None
