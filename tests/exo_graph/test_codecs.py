@@ -20,7 +20,7 @@ from exo_graph import codecs
 from exo_graph.codecs import (decode_clock, decode_effort_command, decode_float64_multi_array,
                               decode_joint_state, EffortCommandCodec, encode_clock,
                               decode_joint_trajectory, Float64MultiArrayCodec, JointStateCodec,
-                              JointStateDecoder, JointStateView)
+                              JointStateDecoder, JointStateView, JointTrajectoryCodec)
 
 rclpy = pytest.importorskip('rclpy')
 from builtin_interfaces.msg import Time  # noqa: E402
@@ -479,6 +479,41 @@ def test_decode_joint_trajectory_of_a_gait_chunk():
     assert tuple(p.velocities for p in view.points) == rows[::-1]
     assert [p.time_from_start_ns for p in view.points] == [i * 1_000_000 for i in range(20)]
     assert all(p.effort == () for p in view.points)
+
+
+@pytest.mark.parametrize('names', sorted(NAME_SETS))
+def test_joint_trajectory_encode_is_the_wire_bytes_of_a_chunk(names):
+    from exo_gait.chunks import Chunk
+    from exo_gait.messages import chunk_to_msg
+    rng = random.Random(names)
+    joints = NAME_SETS[names]
+    for points, step in ((1, 1_000_000), (20, 1_000_000), (3, 1_500_000_000)):
+        rows = [tuple(rng.uniform(-3, 3) for _ in joints) for _ in range(3 * points)]
+        pos, vel, acc = rows[:points], rows[points:2 * points], rows[2 * points:]
+        for stamp in (0, 1_234_000_000, -5, (2 ** 31 - 1) * NS):
+            chunk = Chunk(stamp, step, tuple(joints), tuple(pos), tuple(vel), tuple(acc))
+            codec = JointTrajectoryCodec(joints, points, step)
+            data = codec.encode(stamp, pos, vel, acc)
+            assert data == wire(chunk_to_msg(chunk)), (points, stamp)
+            assert deserialize_message(data, JointTrajectory) == chunk_to_msg(chunk)
+
+
+def test_joint_trajectory_encode_keeps_doubles_and_refuses_bad_rows():
+    codec = JointTrajectoryCodec(['a', 'b'], 2, 1_000_000)
+    odd = [(-0.0, float('inf')), (float('nan'), 5e-324)]
+    view = decode_joint_trajectory(codec.encode(7, odd, odd, odd))
+    assert bits(view.points[0].positions + view.points[1].positions) == bits(odd[0] + odd[1])
+    with pytest.raises(ValueError, match=r'velocities\[1\] has 1 values, expected 2'):
+        codec.encode(7, odd, [(1.0, 2.0), (1.0,)], odd)
+    with pytest.raises(ValueError, match='expected 2 rows'):
+        codec.encode(7, odd[:1], odd, odd)
+    with pytest.raises(ValueError, match=r"accelerations\[0\]\[1\] = 'x' is not a float"):
+        codec.encode(7, odd, odd, [(1.0, 'x'), (1.0, 2.0)])
+    with pytest.raises(ValueError, match='int32 seconds'):
+        codec.encode(2 ** 31 * NS, odd, odd, odd)
+    for points, step in ((0, 1), (2, -1), (1.5, 1)):
+        with pytest.raises(ValueError, match='JointTrajectoryCodec'):
+            JointTrajectoryCodec(['a'], points, step)
 
 
 # ------------------------------------------------------------------------------------------

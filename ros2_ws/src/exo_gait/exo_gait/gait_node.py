@@ -44,13 +44,13 @@ from trajectory_msgs.msg import JointTrajectory
 from exo_description.model import ACTUATED_JOINTS
 from exo_gait.chunks import chunk_from_reference
 from exo_gait.gait import BaseGait, GaitReference, load_gait_config, ModeSwitch
-from exo_gait.messages import chunk_to_msg
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph import realtime
-from exo_graph.codecs import decode_clock
+from exo_graph.codecs import decode_clock, JointTrajectoryCodec
 from exo_graph.contract import STEP_NS
-from exo_graph.runtime import declare_realtime, declare_scenario, ProcessExit, run_nodes
+from exo_graph.runtime import (declare_realtime, declare_scenario, log_outcome, ProcessExit,
+                               run_nodes)
 from exo_graph.throttle import shorten, Throttle
 
 #: Minimum wall time between two log lines of one cause (s).
@@ -101,6 +101,8 @@ class GaitNode(Node):
         self.mode: Optional[str] = None
         self.ref_pub = self.create_publisher(JointTrajectory, contract.REFERENCE_TOPIC,
                                              graph_qos.REFERENCE_QOS)
+        # the chunks as raw CDR (the bytes of exo_gait.messages.chunk_to_msg; tested)
+        self._chunk_codec = JointTrajectoryCodec(ACTUATED_JOINTS, self.chunk_steps, STEP_NS)
         self.mode_pub = self.create_publisher(String, contract.MODE_TOPIC, graph_qos.MODE_QOS)
         switch_at = float(self.get_parameter('switch_at').value)
         if switch_at >= 0.0:
@@ -171,7 +173,8 @@ class GaitNode(Node):
         while self.next_chunk_ns <= horizon:
             chunk = chunk_from_reference(self.reference, self.next_chunk_ns, STEP_NS,
                                          self.chunk_steps, ACTUATED_JOINTS)
-            self.ref_pub.publish(chunk_to_msg(chunk))
+            self.ref_pub.publish(self._chunk_codec.encode(chunk.start_ns, chunk.positions,
+                                                          chunk.velocities, chunk.accelerations))
             self.next_chunk_ns = chunk.end_ns
 
     def _publish_mode(self, now_ns: int) -> None:
@@ -187,8 +190,7 @@ def build_nodes(args, exit_: ProcessExit):
     node = GaitNode()
     if node.stepping_mode == 'realtime':
         for setting in realtime.apply(**node.rt):
-            (node.get_logger().info if setting.ok else node.get_logger().warning)(
-                f'realtime: {setting.text}')
+            log_outcome(node.get_logger(), setting.ok, f'realtime: {setting.text}')
     return [node]
 
 

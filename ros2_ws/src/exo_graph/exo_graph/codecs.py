@@ -25,7 +25,8 @@ seen the names before is one ``struct.unpack_from``.
   :class:`Float64MultiArrayCodec`, :func:`decode_float64_multi_array`.
 * ``rosgraph_msgs/msg/Clock``: :func:`encode_clock`, :func:`decode_clock`.
 * ``trajectory_msgs/msg/JointTrajectory`` (the /gait/reference chunks):
-  :func:`decode_joint_trajectory`.
+  :class:`JointTrajectoryCodec` (fixed names, points and step), :func:`decode_joint_trajectory`
+  (any JointTrajectory).
 
 Stamps are integer nanoseconds: ``sec * 10**9 + nanosec`` of the ``builtin_interfaces/Time``
 (``sec`` is an int32, so a stamp may be negative), split on encoding as
@@ -49,7 +50,8 @@ __all__ = [
     'decode_joint_state', 'EffortCommandCodec', 'decode_effort_command',
     'MultiArrayDimensionView', 'Float64MultiArrayView', 'Float64MultiArrayCodec',
     'decode_float64_multi_array', 'encode_clock', 'decode_clock',
-    'JointTrajectoryPointView', 'JointTrajectoryView', 'decode_joint_trajectory',
+    'JointTrajectoryCodec', 'JointTrajectoryPointView', 'JointTrajectoryView',
+    'decode_joint_trajectory',
 ]
 
 #: Encapsulation header of little-endian plain CDR (XCDR1), options 0, as Fast DDS sends it.
@@ -129,9 +131,21 @@ class _Layout:
         self.u32(count)
         self.slot(f'{count}d', 8 * count, 8 if count else 1)
 
+    def constant(self, data: bytes, align: int) -> None:
+        """Append constant bytes (aligned to ``align``)."""
+        self.align(align)
+        self.buf += data
+
     def finish(self) -> struct.Struct:
-        """End the layout (after a slot) with zero padding to 4 bytes; return the struct."""
-        assert self._mark == len(self.buf), 'a layout ends with a variable slot'
+        """
+        End the layout with zero padding to 4 bytes; return the struct.
+
+        Constant bytes after the last slot become the last of :attr:`runs` (an ``s`` item).
+        """
+        if self._mark != len(self.buf):
+            self.runs.append(bytes(self.buf[self._mark:]))
+            self.fmt.append(f'{len(self.buf) - self._mark}s')
+            self._mark = len(self.buf)
         tail = -len(self.buf) % 4
         if tail:
             self.fmt.append(f'{tail}x')
@@ -886,6 +900,112 @@ def decode_clock(data) -> int:
 
 # ---------------------------------------------------------------------------------------------
 # trajectory_msgs/msg/JointTrajectory
+
+
+class JointTrajectoryCodec:
+    """
+    Encoder of the ``/gait/reference`` chunks (``trajectory_msgs/msg/JointTrajectory``).
+
+    Fixed joint names, number of points and time step: point ``i`` has ``time_from_start = i *
+    step_ns``, positions, velocities and accelerations for every joint and no effort; the frame
+    id is empty. Everything but the stamp and the doubles is laid out when the codec is made.
+    The result equals the wire bytes of ``exo_gait.messages.chunk_to_msg(chunk)`` for such a
+    chunk (rclpy's conversion and serialization of 20 points took about 0.35 ms).
+
+    Parameters
+    ----------
+    names : sequence of str
+        ``joint_names``.
+    points : int
+        Points per message (>= 1).
+    step_ns : int
+        Time between two points (ns, >= 0).
+
+    """
+
+    __slots__ = ('names', 'points', 'step_ns', '_pack', '_runs')
+
+    def __init__(self, names: Sequence[str], points: int, step_ns: int):
+        if not isinstance(points, int) or points < 1:
+            raise ValueError(f'JointTrajectoryCodec: points {points!r} is not an integer >= 1')
+        if not isinstance(step_ns, int) or step_ns < 0:
+            raise ValueError(f'JointTrajectoryCodec: step_ns {step_ns!r} is not an integer >= 0')
+        self.names = tuple(names)
+        self.points = points
+        self.step_ns = step_ns
+        n = len(self.names)
+        layout = _Layout()
+        layout.slot('iI', 8, 4)
+        layout.string('', 'JointTrajectoryCodec frame_id')
+        layout.u32(n)
+        for i, name in enumerate(self.names):
+            layout.string(name, f'JointTrajectoryCodec joint_names[{i}]')
+        layout.u32(points)
+        for i in range(points):
+            for _ in range(3):
+                layout.doubles(n)
+            layout.u32(0)  # effort
+            sec, nanosec = _split_stamp(i * step_ns, 'JointTrajectoryCodec time_from_start')
+            layout.constant(_I32_U32.pack(sec, nanosec), 4)
+        self._pack = layout.finish().pack
+        self._runs = layout.runs
+
+    def encode(self, stamp_ns: int, positions: Sequence[Sequence[float]],
+               velocities: Sequence[Sequence[float]],
+               accelerations: Sequence[Sequence[float]]) -> bytes:
+        """
+        Serialize one chunk.
+
+        Parameters
+        ----------
+        stamp_ns : int
+            ``header.stamp`` (the first point's sim time) in integer nanoseconds.
+        positions, velocities, accelerations : sequence of sequences of float
+            One row per point, one value per joint.
+
+        Returns
+        -------
+        bytes
+            The message as a subscriber in another process receives it.
+
+        Raises
+        ------
+        ValueError
+            A stamp outside the int32 seconds, a wrong number of points or values, a value not a
+            float.
+
+        """
+        sec, nanosec = _split_stamp(stamp_ns, 'JointTrajectoryCodec')
+        runs = self._runs
+        n = len(self.names)
+        args = [runs[0], sec, nanosec]
+        k = 1
+        try:
+            for i in range(self.points):
+                for label, rows in (('positions', positions), ('velocities', velocities),
+                                    ('accelerations', accelerations)):
+                    row = rows[i]
+                    if len(row) != n:
+                        _check_doubles('JointTrajectoryCodec', f'{label}[{i}]', row, n)
+                    args.append(runs[k])
+                    args.extend(row)
+                    k += 1
+        except (IndexError, TypeError):
+            raise ValueError(f'JointTrajectoryCodec: expected {self.points} rows of {n} values '
+                             'each for positions, velocities and accelerations') from None
+        args.append(runs[k])
+        try:
+            return self._pack(*args)
+        except struct.error:
+            for label, rows in (('positions', positions), ('velocities', velocities),
+                                ('accelerations', accelerations)):
+                for i, row in enumerate(rows):
+                    _check_doubles('JointTrajectoryCodec', f'{label}[{i}]', row, n)
+            raise  # pragma: no cover - every value packed on its own
+
+    def __repr__(self) -> str:
+        return (f'JointTrajectoryCodec({list(self.names)!r}, points={self.points}, '
+                f'step_ns={self.step_ns})')
 
 
 class JointTrajectoryPointView(NamedTuple):
