@@ -323,6 +323,7 @@ class ExoPlant:
         self._k = full(0.0, [p.stiffness for p in passive])
         self._rest = full(0.0, [p.rest_angle for p in passive])
         self._limit = d.torque_limit
+        self._neg_limit = -self._limit
         self._zeros12 = [0.0] * 12
         self._diag = np.diag_indices(12)
 
@@ -422,6 +423,11 @@ class ExoPlant:
         return m, h
 
     def _parse_torques(self, torques) -> np.ndarray:
+        if type(torques) is list and len(torques) == 10:  # the steppers' form: the fast path
+            tau = np.array(torques)
+            if tau.dtype == np.float64 and tau.shape == (10,) and math.isfinite(tau.sum()):
+                return tau
+            # anything else (ints, a non-number, a non-finite value): the checks below
         if isinstance(torques, Mapping):
             tau = np.zeros(10)
             for name, value in torques.items():
@@ -478,7 +484,7 @@ class ExoPlant:
 
         """
         self._require_open()
-        sat = np.clip(self._parse_torques(torques), -self._limit, self._limit)
+        sat = np.minimum(np.maximum(self._parse_torques(torques), self._neg_limit), self._limit)
         pre = self._prepared if self._prepared is not None else self._prepare()
         self._prepared = None
         cmd = np.zeros(12)
@@ -516,12 +522,12 @@ class ExoPlant:
         q, qd = self._q, self._qd
         m, h = self._rigid_terms(q, qd)
         a_mat = m.copy()
-        a_mat[self._diag] += self._armature
+        a_mat.reshape(144)[::13] += self._armature
         qdd = self._qdd_guess
         v = qd + self._dt * qdd
         f = self._friction(v)
         hess = a_mat.copy()
-        hess.flat[::13] += self._dt * self._friction_slope(v)
+        hess.reshape(144)[::13] += self._dt * self._friction_slope(v)
         self._prepared = _Prepared(m, h, self._k * (q - self._rest), a_mat, a_mat @ qdd + f, f,
                                    hess)
         return self._prepared
@@ -587,7 +593,7 @@ class ExoPlant:
             if err <= _NEWTON_TOL:
                 break
             hess = a_mat.copy()
-            hess.flat[::13] += dt * self._friction_slope(v)
+            hess.reshape(144)[::13] += dt * self._friction_slope(v)
         return qdd, f
 
     def state(self) -> PlantState:
