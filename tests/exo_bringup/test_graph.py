@@ -178,14 +178,15 @@ def test_realtime_killed_controller_gets_safe_torque_off(ros_domain_id):
 
     try:
         sim.wait_for_line(r'discovery complete: simulation starts')
-        obs.wait_until(lambda: len(obs.get(contract.CLOCK_TOPIC)) > 500, what='0.5 s of realtime')
+        # realtime /clock comes every 10 ms (clock_period): wait on its time, not its count
+        obs.wait_until(lambda: obs.sim_time() > 0.5, what='0.5 s of realtime')
         knee.signal(signal.SIGKILL)
         assert knee.wait(10) == -signal.SIGKILL
-        n_clock = len(obs.get(contract.CLOCK_TOPIC))
+        killed_at = obs.sim_time()
         obs.wait_until(lambda: off_steps() > 0, timeout=60,
                        what='safe torque off counted on /sim/status')
         # the simulator keeps running
-        obs.wait_until(lambda: len(obs.get(contract.CLOCK_TOPIC)) > n_clock + 500,
+        obs.wait_until(lambda: obs.sim_time() > killed_at + 0.5,
                        what='the simulator still stepping')
         codes = {p.name: p.stop() for p in (rest, gait, sim)}
     finally:

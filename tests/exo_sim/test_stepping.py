@@ -7,8 +7,8 @@ import pytest
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
 from exo_sim.noise import MeasurementNoise
 from exo_sim.plant import PlantState
-from exo_sim.stepping import (Advanced, JitterStats, LockstepStepper, Offer, RealtimeStepper,
-                              SlowStep, Stall)
+from exo_sim.stepping import (Advanced, BudgetFigures, CpuBudget, JitterStats, LockstepStepper,
+                              Offer, RealtimeStepper, SlowStep, Stall)
 
 STEP = 1_000_000
 A, B = 'left_knee_fe', 'right_hip_fe'
@@ -471,3 +471,69 @@ def test_lockstep_refuses_an_over_limit_command_as_zero_torque():
     assert st.offer(A, 0, 50.5) is Offer.OVER_LIMIT
     assert st.commands[A] == 0.0
     assert st.offer(A, 0, 50.0) is Offer.ACCEPTED
+
+
+# ---------------------------------------------------------------------------- early check
+class FakeCpu:
+    """A CPU clock the test advances by hand (seconds)."""
+
+    def __init__(self):
+        self.t = 0.0
+
+    def __call__(self):
+        return self.t
+
+
+def _budget(steps=4):
+    thread, process = FakeCpu(), FakeCpu()
+    return CpuBudget(50.0, steps, thread_time=thread, process_time=process), thread, process
+
+
+def test_cpu_budget_measures_the_first_steps_once():
+    st, plant = realtime(t0=50.0)
+    budget, thread, process = _budget(steps=4)
+    st.command(A, 0, 1.0)
+    st.command(B, 0, 1.0)
+    for k in range(4):
+        assert not budget.due(st.k)
+        late = 0.0025 if k == 2 else 0.0         # step 2 starts 2.5 ms late
+        st.step(st.deadline() + late)
+        thread.t += 0.0002                       # 0.2 ms of CPU per 1 ms step
+        process.t += 0.0005
+    assert budget.due(st.k)
+    figures = budget.measure(50.004, st)
+    assert not budget.due(st.k)                  # once
+    assert figures.steps == 4 and figures.period_s == pytest.approx(0.001)
+    assert figures.step_cpu_s == pytest.approx(0.0002)
+    assert figures.busy == pytest.approx(0.2)
+    assert figures.process_load == pytest.approx(0.002 / 0.004)
+    assert figures.late_fraction == pytest.approx(0.25)
+    assert figures.off_fraction == 0.0
+
+
+def test_budget_figures_judge_and_name_the_cpu_budget():
+    fast = BudgetFigures(steps=500, wall_s=0.5, thread_cpu_s=0.05, process_cpu_s=0.2,
+                         late_fraction=0.0, off_fraction=0.002, period_s=0.001)
+    assert not fast.too_slow(0.01)
+    assert fast.text(False) == (
+        'realtime: the machine keeps up with the 1 kHz loop: in the first 500 steps the '
+        'stepping thread used 0.100 ms of CPU per 1 ms step (10% of the period; the simulator '
+        'process 0.40 CPU s per s), 0.0% of the steps started more than 1 ms late, safe torque '
+        'off on 0.2% of them')
+    busy = BudgetFigures(steps=500, wall_s=0.5, thread_cpu_s=0.3, process_cpu_s=0.45,
+                         late_fraction=0.0, off_fraction=0.0, period_s=0.001)
+    assert busy.too_slow(0.01)                   # 0.6 ms of a 1 ms period
+    late = BudgetFigures(steps=500, wall_s=0.5, thread_cpu_s=0.05, process_cpu_s=0.2,
+                         late_fraction=0.02, off_fraction=0.0, period_s=0.001)
+    assert late.too_slow(0.01) and not late.too_slow(0.05)
+    starved = BudgetFigures(steps=500, wall_s=0.5, thread_cpu_s=0.05, process_cpu_s=0.2,
+                            late_fraction=0.0, off_fraction=0.3, period_s=0.001)
+    assert starved.too_slow(0.01)
+    text = starved.text(True)
+    assert text.startswith('realtime: this machine looks too slow for the 1 kHz loop: ')
+    assert 'safe torque off on 30.0% of them' in text and 'NOT-under-control' in text
+
+
+def test_cpu_budget_bad_window():
+    with pytest.raises(ValueError, match='steps'):
+        CpuBudget(0.0, 0)

@@ -77,11 +77,14 @@ from exo_graph import qos as graph_qos
 from exo_graph import realtime
 from exo_graph.codecs import EffortCommandCodec, Float64MultiArrayCodec, JointStateDecoder
 from exo_graph.runtime import (all_acknowledged, declare_realtime, declare_scenario,
-                               ProcessExit, run_nodes)
+                               log_outcome, ProcessExit, run_nodes)
 from exo_graph.throttle import shorten, Throttle
 
 #: At most one line per this many seconds per cause of a per-message warning.
 _LOG_THROTTLE_S = 1.0
+#: Realtime: a controller asks for subscribers of its state topic every this many records (a
+#: new reader misses at most that many milliseconds of records).
+STATE_READERS_EVERY = 50
 #: Where the start-up checks take J (the text of their log lines).
 _INERTIA_CONTEXT = 'effective inertia at the neutral pose, wearer {mass:g} kg / {height:g} m'
 
@@ -152,6 +155,9 @@ class JointControllerNode(Node):
         self.state_pub = self.create_publisher(Float64MultiArray,
                                                contract.controller_state_topic(joint),
                                                graph_qos.CONTROLLER_STATE_QOS)
+        self._states_always = mode == 'lockstep'
+        self._readers_asked = 0
+        self._has_readers = False
         self.get_logger().info(f'{controller} controller for {joint} ready '
                                f'(gains: {self.law.gains})')
 
@@ -226,11 +232,26 @@ class JointControllerNode(Node):
         self.commands_sent += 1
 
     def flush_state(self) -> None:
-        """Publish the step record of the last command, if not yet published."""
+        """
+        Publish the step record of the last command, if not yet published.
+
+        In realtime only while someone subscribes (a recorder, ``ros2 topic echo``): nobody
+        else reads it, and ten records a step cost the controller process about a third of its
+        CPU. In lockstep always: a recorder's subscription may be seen by the simulator (which
+        then lets step 0 go) before this publisher has matched it, and the bag needs step 0.
+        """
         rec = self._record
         if rec is not None:
             self._record = None
-            self.state_pub.publish(self._state_codec.encode(rec))
+            if self._states_always or self._state_readers():
+                self.state_pub.publish(self._state_codec.encode(rec))
+
+    def _state_readers(self) -> bool:
+        """Whether someone subscribes to the controller state (asked every 50th record)."""
+        self._readers_asked = (self._readers_asked + 1) % STATE_READERS_EVERY
+        if self._readers_asked == 1 or STATE_READERS_EVERY == 1:
+            self._has_readers = self.state_pub.get_subscription_count() > 0
+        return self._has_readers
 
     def _zero(self, stamp: int, decision: Zero) -> None:
         if decision.new:
@@ -537,7 +558,7 @@ def build_nodes(args, exit_: ProcessExit):
         # DDS threads too), a recorded realtime run stopped commanding after about 2 s and the
         # process no longer answered SIGINT or SIGTERM (see the README's realtime notes)
         for setting in realtime.apply(**boot.rt):
-            (log.info if setting.ok else log.warning)(f'realtime: {setting.text}')
+            log_outcome(log, setting.ok, f'realtime: {setting.text}')
         gc.disable()
     return nodes
 

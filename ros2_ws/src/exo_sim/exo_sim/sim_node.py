@@ -77,11 +77,12 @@ from exo_graph import realtime
 from exo_graph.codecs import decode_effort_command, encode_clock, JointStateCodec
 from exo_graph.contract import STEP_NS, STEPPING_MODES as MODES
 from exo_graph.runtime import (all_acknowledged, declare_realtime, declare_scenario,
-                               missing_controllers, ProcessExit, run_nodes)
+                               log_outcome, missing_controllers, ProcessExit, run_nodes)
 from exo_graph.throttle import shorten, Throttle
 from exo_sim.messages import JOINT_STATES_FRAME, time_msg
 from exo_sim.noise import MeasurementNoise
-from exo_sim.stepping import (LockstepStepper, Offer, RealtimeStepper, SlowStep, Stall)
+from exo_sim.stepping import (BudgetFigures, CpuBudget, LockstepStepper, Offer,
+                              RealtimeStepper, SlowStep, Stall)
 
 #: The controller layer's node names are this prefix + the joint name.
 #: Exit code of a completed realtime run that was not under control.
@@ -97,6 +98,52 @@ OWNERSHIP_PERIOD_S = 0.1
 IDENTIFY_TIMEOUT_S = 2.0
 #: How the ROS graph names an endpoint whose node is not known (yet).
 _UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
+#: Realtime: the node of the command subscriptions, which no executor spins (the stepping
+#: thread takes the commands itself, :class:`CommandIntake`).
+COMMAND_NODE = 'sim_node_commands'
+#: Realtime: default sim s between two /clock messages (parameter ``clock_period``).
+REALTIME_CLOCK_PERIOD_S = 0.01
+
+
+def _never(_data) -> None:  # pragma: no cover - no executor spins the intake's node
+    """Stand-in callback of :class:`CommandIntake`'s subscriptions."""
+
+
+class CommandIntake:
+    """
+    Realtime: the ``/<joint>/effort_command`` subscriptions, taken by the stepping thread.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        A node no executor spins (:data:`COMMAND_NODE`): a command then wakes no executor
+        thread (ten callbacks a step, each handing the interpreter lock between threads, were
+        most of the simulator's executor time); the stepping thread takes what arrived at the
+        start of each step.
+    joints : sequence of str
+        The actuated joints, one subscription each.
+    qos : rclpy.qos.QoSProfile
+        The realtime command profile (best effort, keep last 1: the newest command waits).
+
+    """
+
+    def __init__(self, node, joints, qos) -> None:
+        self.node = node
+        self.subscriptions = [(joint, node.create_subscription(
+            JointState, contract.effort_command_topic(joint), _never, qos, raw=True))
+            for joint in joints]
+
+    def take(self) -> list:
+        """Return ``(joint, raw bytes)`` of every command that arrived since the last call."""
+        out = []
+        for joint, sub in self.subscriptions:
+            handle, msg_type = sub.handle, sub.msg_type
+            with handle:
+                item = handle.take_message(msg_type, True)
+                while item is not None:
+                    out.append((joint, item[0]))
+                    item = handle.take_message(msg_type, True)
+        return out
 
 
 def _float_param(node: Node, name: str, default: float, description: str) -> float:
@@ -230,10 +277,20 @@ class SimNode(Node):
         self.status_pub = self.create_publisher(DiagnosticArray, contract.SIM_STATUS_TOPIC,
                                                 graph_qos.SIM_STATUS_QOS)
         command_qos = graph_qos.effort_command_qos(self.mode)
-        for joint in ACTUATED_JOINTS:
-            self.create_subscription(JointState, contract.effort_command_topic(joint),
-                                     lambda data, j=joint: self._on_command(j, data),
-                                     command_qos, raw=True)
+        #: realtime: the commands, taken by the stepping thread itself (no executor callbacks)
+        self.intake: Optional[CommandIntake] = None
+        if self.mode == 'lockstep':
+            for joint in ACTUATED_JOINTS:
+                self.create_subscription(JointState, contract.effort_command_topic(joint),
+                                         lambda data, j=joint: self._on_command(j, data),
+                                         command_qos, raw=True)
+        else:
+            self.intake = CommandIntake(Node(COMMAND_NODE, context=self.context,
+                                             start_parameter_services=False,
+                                             enable_rosout=False),
+                                        ACTUATED_JOINTS, command_qos)
+        #: /clock is published every this many steps (lockstep: every step)
+        self.clock_every = self._clock_every()
         self.create_subscription(JointTrajectory, contract.REFERENCE_TOPIC, self._on_reference,
                                  graph_qos.REFERENCE_QOS, raw=True)
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
@@ -311,9 +368,27 @@ class SimNode(Node):
         self._mode.start(self.plant)
 
     # ------------------------------------------------------------------ I/O
+    def _clock_every(self) -> int:
+        """
+        Declare ``clock_period`` and return it in steps.
+
+        Lockstep publishes ``/clock`` every step (the bag's timeline, the gait node's time);
+        realtime every 10 ms by default: the gait node needs the time once per chunk, and a
+        1 kHz ``/clock`` cost the simulator a publish and the gait node a wake-up every step.
+        """
+        default = STEP_NS / 1e9 if self.mode == 'lockstep' else REALTIME_CLOCK_PERIOD_S
+        period = _float_param(self, 'clock_period', default,
+                              'sim s between two /clock messages (a multiple of the 1 ms '
+                              'step; default: every step in lockstep, 0.01 in realtime)')
+        steps = period * 1e9 / STEP_NS
+        if not (steps >= 1 and abs(steps - round(steps)) < 1e-9):
+            raise ValueError(f'parameter clock_period: expected a whole number of 1 ms steps '
+                             f'(>= 0.001 s), got {period!r}')
+        return int(round(steps))
+
     def publish_state(self) -> None:
         """
-        Publish state k on /joint_states, then /clock (raw CDR).
+        Publish state k on /joint_states, then (every ``clock_period``) /clock (raw CDR).
 
         The state is the stepper's observation: noise applied. /joint_states goes first: the
         controllers wait for it, /clock is for the tools and the recorder. Then, while the
@@ -323,7 +398,8 @@ class SimNode(Node):
         obs = self.stepper.observe()
         self.state_pub.publish(self._state_codec.encode(obs.stamp_ns, obs.q, obs.qdot,
                                                         obs.effort))
-        self.clock_pub.publish(encode_clock(obs.stamp_ns))
+        if self.stepper.k % self.clock_every == 0:
+            self.clock_pub.publish(encode_clock(obs.stamp_ns))
         self.plant.prepare()
 
     def warn(self, cause: str, text: str) -> None:
@@ -355,18 +431,29 @@ class SimNode(Node):
 
     def _on_command(self, joint: str, data: bytes) -> None:
         """Take a raw command from ``/<joint>/effort_command``: only for ``joint`` itself."""
+        command = self.decode_command(joint, data)
+        if command is not None:
+            self._mode.on_command(joint, *command)
+
+    def decode_command(self, joint: str, data: bytes) -> Optional[Tuple[int, float]]:
+        """
+        Return ``(stamp_ns, effort)`` of a raw command for ``joint``, or None (refused, logged).
+
+        A command that does not decode, or that names another joint than its topic's, is
+        refused with a throttled warning.
+        """
         try:
             stamp, name, effort = decode_effort_command(data)
         except ValueError as exc:
             self.warn(('bad_command', joint), f'{contract.effort_command_topic(joint)}: refusing '
                                               f'a command: {shorten(str(exc))}')
-            return
+            return None
         if name != joint:
             self.warn(('cross_topic', joint), f'{contract.effort_command_topic(joint)}: refusing '
                                               f'a command for joint {shorten(name)} (a topic '
                                               'commands only its own joint)')
-            return
-        self._mode.on_command(joint, stamp, effort)
+            return None
+        return stamp, effort
 
     def _check_ownership(self) -> None:
         """
@@ -576,14 +663,18 @@ class _Realtime:
     """
     The realtime mode's graph side: state 0 until every joint answers, then a 1 kHz thread.
 
-    The thread owns the schedule (absolute deadlines on ``time.perf_counter``, sleep then spin
-    for the last 0.3 ms); the executor thread delivers the commands into the stepper.
+    The thread owns the schedule (absolute deadlines on ``time.perf_counter``: it sleeps until
+    the deadline, takes the commands that arrived (:class:`CommandIntake`), steps and
+    publishes); the executor thread delivers the reference and runs the timers.
     """
 
-    #: Sleep until this long before a deadline, then spin (s). Under SCHED_FIFO a sleep wakes
-    #: within about 0.05 ms; every spun microsecond is taken from the threads that deliver the
-    #: commands, and counts against the kernel's realtime budget (95 % of each second).
-    SPIN_S = 0.0001
+    #: Sleep until this long before a deadline, then spin (s). 0: sleep to the deadline. Under
+    #: SCHED_FIFO a sleep wakes within a few tens of us; a spin of 0.1 ms per step cost a
+    #: tenth of the simulator's core and counts against the kernel's realtime budget.
+    SPIN_S = 0.0
+    #: Steps after which the simulator judges whether the machine keeps up (the first half
+    #: second), and warns if not.
+    EARLY_CHECK_STEPS = 500
     #: The interpreter's switch interval in realtime mode (s): how long the stepping thread may
     #: wait for the GIL held by the executor thread.
     SWITCH_INTERVAL_S = 0.0001
@@ -607,12 +698,17 @@ class _Realtime:
     def on_reference(self, chunk) -> None:
         self.stepper.cover(chunk.end_ns)
 
-    def on_command(self, joint: str, stamp: int, effort: float) -> None:
-        # the receive time judges a command's age too (no message can latch a joint)
-        why = self.stepper.command(joint, stamp, effort, time.perf_counter())
+    def on_command(self, joint: str, stamp: int, effort: float,
+                   received: Optional[float] = None) -> None:
+        # the time it was taken judges a command's age too (no message can latch a joint)
+        why = self.stepper.command(joint, stamp, effort,
+                                   time.perf_counter() if received is None else received)
         if why is not None:
-            self.node.warn(('refused', joint, why.split(' ', 1)[0]),
-                           f'{contract.effort_command_topic(joint)}: refusing a command: {why}')
+            self._refused(joint, why)
+
+    def _refused(self, joint: str, why: str) -> None:
+        self.node.warn(('refused', joint, why.split(' ', 1)[0]),
+                       f'{contract.effort_command_topic(joint)}: refusing a command: {why}')
 
     def on_intruders(self, intruders) -> None:
         """
@@ -623,9 +719,22 @@ class _Realtime:
         """
         self.stepper.blocked = set(intruders)
 
+    def take_commands(self, now: float) -> None:
+        """Hand every command that arrived since the last call to the stepper (at ``now``)."""
+        decode = self.node.decode_command
+        command = self.stepper.command
+        for joint, data in self.node.intake.take():
+            decoded = decode(joint, data)
+            if decoded is None:
+                continue
+            why = command(joint, decoded[0], decoded[1], now)
+            if why is not None:
+                self._refused(joint, why)
+
     def watchdog(self) -> None:
         if not self._arming:
             return
+        self.take_commands(time.perf_counter())  # the answers to state 0 (no thread yet)
         if self.stepper.armed():
             self._arming = False
             self.log.info('every joint answered state 0: the 1 kHz schedule starts')
@@ -637,7 +746,7 @@ class _Realtime:
                                           else 0, cpus=rt['cpus'],
                                           lock_memory=rt['lock_memory'], whole_process=True,
                                           switch_interval=self.SWITCH_INTERVAL_S):
-                (self.log.info if setting.ok else self.log.warning)(f'realtime: {setting.text}')
+                log_outcome(self.log, setting.ok, f'realtime: {setting.text}')
             self._thread = threading.Thread(target=self._loop, name='sim_realtime', daemon=True)
             self._thread.start()
         elif time.monotonic() - self._armed_since > self.node.start_timeout:
@@ -652,7 +761,7 @@ class _Realtime:
     def _loop(self) -> None:
         for setting in realtime.apply(priority=self.node.rt['priority'],
                                       cpus=self.node.rt['cpus']):
-            (self.log.info if setting.ok else self.log.warning)(f'realtime: {setting.text}')
+            log_outcome(self.log, setting.ok, f'realtime: {setting.text}')
         try:
             with realtime.GcPaused():
                 self._steps()
@@ -665,7 +774,9 @@ class _Realtime:
         st = self.stepper
         spin = self.SPIN_S
         clock = time.perf_counter
+        take = self.take_commands
         st.start(self._plant, clock())
+        budget = CpuBudget(clock(), self.EARLY_CHECK_STEPS)
         while not self._stop.is_set() and self.node.context.ok():
             deadline = st.deadline()
             now = clock()
@@ -674,12 +785,20 @@ class _Realtime:
             while clock() < deadline:
                 pass
             start = clock()
+            take(start)
             if st.step(start):
                 self._status_due()
             self.node.publish_state()
+            if budget.due(st.k):
+                self._early_check(budget.measure(clock(), st))
             if st.finished:
                 self.node.finish()
                 return
+
+    def _early_check(self, figures: BudgetFigures) -> None:
+        """Say after the first half second whether this machine keeps up with 1 kHz."""
+        slow = figures.too_slow(self.node.max_safe_torque_off)
+        log_outcome(self.log, not slow, figures.text(slow))
 
     def _status_due(self) -> None:
         steps, off = self.stepper.window()
@@ -706,7 +825,7 @@ class _Realtime:
     def on_finish(self) -> int:
         verdict = self.stepper.verdict(self.node.max_safe_torque_off)
         self._publish_status(verdict)
-        (self.log.info if verdict.ok else self.log.error)(verdict.text())
+        log_outcome(self.log, verdict.ok, verdict.text(), failure='error')
         self._write_stats()
         return 0 if verdict.ok else EXIT_NOT_UNDER_CONTROL
 

@@ -29,13 +29,14 @@ from dataclasses import dataclass
 import enum
 import math
 import threading
-from typing import Dict, List, Mapping, Optional, Sequence, Tuple
+import time
+from typing import Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 from exo_description.model import ACTUATED_JOINTS
 from exo_graph.contract import STEP_NS
 
 __all__ = ['Observation', 'Offer', 'Advanced', 'SlowStep', 'Stall', 'LockstepStepper',
-           'JitterStats', 'Verdict', 'RealtimeStepper']
+           'JitterStats', 'Verdict', 'RealtimeStepper', 'BudgetFigures', 'CpuBudget']
 
 
 @dataclass(frozen=True)
@@ -597,3 +598,107 @@ class RealtimeStepper(_Stepper):
     def safe_torque_off(self) -> bool:
         """Whether any expected joint has had a safe-torque-off step."""
         return any(self.safe_off_steps.values())
+
+
+# ---------------------------------------------------------------------------- early check
+@dataclass(frozen=True)
+class BudgetFigures:
+    """
+    How the first steps of a realtime run went: the CPU they took and whether they were on time.
+
+    ``thread_cpu_s`` is the stepping thread's CPU time over the ``steps`` steps (``wall_s`` of
+    wall time), ``process_cpu_s`` the whole simulator process's (its DDS and executor threads
+    too); ``late_fraction`` the steps that started more than :attr:`LATE_US` late,
+    ``off_fraction`` the steps on which some expected joint had safe torque off.
+    """
+
+    steps: int
+    wall_s: float
+    thread_cpu_s: float
+    process_cpu_s: float
+    late_fraction: float
+    off_fraction: float
+    period_s: float
+
+    #: A step that starts later than this (us) counts as late here.
+    LATE_US = 1000.0
+    #: Above this share of the period, the stepping thread alone leaves too little room.
+    BUSY_LIMIT = 0.5
+
+    @property
+    def step_cpu_s(self) -> float:
+        """Return the CPU seconds the stepping thread used per step."""
+        return self.thread_cpu_s / self.steps if self.steps else 0.0
+
+    @property
+    def busy(self) -> float:
+        """Return the stepping thread's CPU per step as a share of the period."""
+        return self.step_cpu_s / self.period_s
+
+    @property
+    def process_load(self) -> float:
+        """Return the simulator process's CPU seconds per wall second (1.0 = one core)."""
+        return self.process_cpu_s / self.wall_s if self.wall_s > 0 else 0.0
+
+    def too_slow(self, limit: float) -> bool:
+        """
+        Whether the machine does not keep up with the period.
+
+        The stepping thread needs more than :attr:`BUSY_LIMIT` of the period, or more than
+        ``limit`` (the run's ``max_safe_torque_off``) of the steps were late or without a fresh
+        command for some joint.
+        """
+        return (self.busy > self.BUSY_LIMIT or self.late_fraction > limit
+                or self.off_fraction > limit)
+
+    def text(self, slow: bool) -> str:
+        """Return the line the simulator logs (a warning when ``slow``)."""
+        head = ('realtime: this machine looks too slow for the 1 kHz loop' if slow else
+                'realtime: the machine keeps up with the 1 kHz loop')
+        line = (f'{head}: in the first {self.steps} steps the stepping thread used '
+                f'{self.step_cpu_s * 1e3:.3f} ms of CPU per {self.period_s * 1e3:g} ms step '
+                f'({self.busy:.0%} of the period; the simulator process '
+                f'{self.process_load:.2f} CPU s per s), {self.late_fraction:.1%} of the steps '
+                f'started more than {self.LATE_US / 1e3:g} ms late, safe torque off on '
+                f'{self.off_fraction:.1%} of them')
+        if slow:
+            line += ('; expect a NOT-under-control verdict (stop other work, or run the '
+                     'lockstep mode)')
+        return line
+
+
+class CpuBudget:
+    """
+    Measures the first ``steps`` steps of a realtime run (:class:`BudgetFigures`), once.
+
+    Call :meth:`due` after every step and, when it says so, :meth:`measure` (from the stepping
+    thread: ``thread_time`` is that thread's CPU clock).
+    """
+
+    def __init__(self, t0: float, steps: int, *,
+                 thread_time: Callable[[], float] = time.thread_time,
+                 process_time: Callable[[], float] = time.process_time) -> None:
+        if steps < 1:
+            raise ValueError(f'steps: expected >= 1, got {steps}')
+        self.steps = int(steps)
+        self._t0 = t0
+        self._thread_time = thread_time
+        self._process_time = process_time
+        self._cpu0 = (thread_time(), process_time())
+        self._done = False
+
+    def due(self, k: int) -> bool:
+        """Whether step count ``k`` ends the measured window (true once)."""
+        return not self._done and k >= self.steps
+
+    def measure(self, now: float, stepper: 'RealtimeStepper') -> BudgetFigures:
+        """Return the figures of the window, which ends at ``now``; the budget is done."""
+        self._done = True
+        steps = max(stepper.steps, 1)
+        late = sum(stepper.jitter.bins[int(BudgetFigures.LATE_US):])
+        return BudgetFigures(steps=stepper.steps, wall_s=now - self._t0,
+                             thread_cpu_s=self._thread_time() - self._cpu0[0],
+                             process_cpu_s=self._process_time() - self._cpu0[1],
+                             late_fraction=late / steps,
+                             off_fraction=(stepper.steps - stepper.fresh_steps) / steps,
+                             period_s=stepper.dt)
