@@ -20,8 +20,12 @@ The graph's bag recorder: every topic (or a list), raw CDR bytes into a rosbag2 
 * Lost messages: gaps in the publication sequence numbers, per topic and per publisher (told
   apart by their sequence streams). On close a per-topic table (count, lost) is logged; with
   ``fail_on_loss`` the exit code is 1 if anything was lost.
-* After a callback takes one message, the subscription's queue is drained in a loop (bounded),
-  which is what lets a Python process keep up with tens of kHz of small messages.
+* No executor wakes for a message: the recorder's loop takes what is queued on every
+  subscription every :data:`BATCH_S` (raw, into the deep queues DDS keeps), which is what lets a
+  Python process keep up with tens of kHz of small messages. In sim time (``use_sim_time``) a
+  message's log time is the newest ``/clock`` stamp the recorder has taken (``/clock`` is taken
+  first in every batch). The graph poll, the flushes and the node's services run on the same
+  loop.
 * SIGINT/SIGTERM: the queues are drained, the bag is closed (summary + ``metadata.yaml``),
   exit 0. After SIGKILL, :func:`exo_bag.recovery.recover` gets everything up to the last chunk
   written (chunks are written when full and at least every ``flush_period`` seconds).
@@ -53,34 +57,42 @@ import time
 from typing import Dict, List, Optional, Sequence
 
 from rclpy import logging as rclpy_logging
-from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 
 from exo_bag.errors import BagError, BagWriteError
 from exo_bag.interfaces import message_class
 from exo_bag.qos_yaml import qos_profiles_yaml
 from exo_bag.records import COMPRESSIONS
 from exo_bag.writer import BagWriter, check_output
+from exo_graph.codecs import decode_clock
 from exo_graph.throttle import Throttle
 
 #: Subscription template: deep keep-last queue; reliability/durability adapted to the offers.
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
-#: At most this many queued messages are taken per topic and callback before other work gets a
+#: At most this many queued messages are taken per topic and batch before other work gets a
 #: turn.
 DRAIN_LIMIT = 2000
-#: Wall s the spin loop sleeps after each executor wake-up, so that one wake-up takes a batch of
-#: messages (22 per step of the 1 kHz graph) instead of one; far below what the 5000-deep
-#: queues hold.
+#: Wall s between two batches (every subscription's queue taken): a batch of the 1 kHz graph's
+#: messages (22 per step) instead of one executor wake-up per message; far below what the
+#: 5000-deep queues hold.
 BATCH_S = 0.002
+#: Wall s between two turns of the executor (the node's parameter services); the graph poll and
+#: the flushes keep their own periods.
+SERVICE_PERIOD_S = 0.1
 DEFAULT_DISCOVERY_PERIOD = 0.1
 DEFAULT_FLUSH_PERIOD = 1.0
-#: Longest wait of the spin loop (how late a SIGINT/SIGTERM can be noticed), seconds.
-SPIN_TIMEOUT = 0.1
+#: The topic whose stamps are the recorder's sim time.
+CLOCK_TOPIC = '/clock'
+#: QoS of the time-only /clock subscription: the newest time is all that matters.
+CLOCK_TIME_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                            reliability=ReliabilityPolicy.BEST_EFFORT,
+                            durability=DurabilityPolicy.VOLATILE)
 #: Sequence numbers the RMW uses for "not supported".
 _NO_SEQUENCE = (0, 2 ** 64 - 1)
 #: What a write error does (parameter ``on_record_error``): the first is the default.
@@ -154,6 +166,10 @@ class LossCounter:
         streams.append(seq)
 
 
+def _never(_data) -> None:  # pragma: no cover - the loop takes this queue itself
+    """Stand in as the callback of the time-only /clock subscription."""
+
+
 class Recorder(Node):
     """Records topics into a bag; see the module docstring."""
 
@@ -210,15 +226,21 @@ class Recorder(Node):
         self.dropped = 0
         self._drop_throttle = Throttle(DROP_WARNING_PERIOD)
         self._write = self._writer.write
-        self._now = self.get_clock().now
-        # graph polling and flushing run on the steady clock: sim time only moves once
-        # /clock is published, which may wait for the recorder's subscriptions
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        period = float(self.get_parameter('discovery_period').value)
-        self._discovery = self.create_timer(max(period, 0.01), self._discover, clock=steady)
+        #: sim time (ns): the newest /clock stamp taken (use_sim_time); 0 before the first
+        self.sim_now = 0
+        #: a /clock subscription for the time only, when /clock itself is not recorded
+        self._time_sub = None
+        if self._sim_time and not self._selected(CLOCK_TOPIC):
+            self._time_sub = self.create_subscription(Clock, CLOCK_TOPIC, _never, CLOCK_TIME_QOS,
+                                                      raw=True)
+        # graph polling and flushing run on the wall clock (the loop's): sim time only moves
+        # once /clock is published, which may wait for the recorder's subscriptions
+        self._periods = {'discover': max(float(self.get_parameter('discovery_period').value),
+                                         0.01)}
         flush = float(self.get_parameter('flush_period').value)
-        self._flusher = (self.create_timer(max(flush, 0.05), self._flush, clock=steady)
-                         if flush > 0 else None)
+        if flush > 0:
+            self._periods['flush'] = max(flush, 0.05)
+        self._due = dict.fromkeys(self._periods, 0.0)
         what = ', '.join(sorted(self._wanted)) if self._wanted else 'all topics'
         self.get_logger().info(f'Recording {what} to {output} '
                                f'({compression}, {"sim" if self._sim_time else "system"} time)')
@@ -268,17 +290,19 @@ class Recorder(Node):
     def _make_callback(self, topic: str, losses: LossCounter, holder: list):
         write = self._write
         add = losses.add
-        now = self._now
         sim_time = self._sim_time
+        clock = topic == CLOCK_TOPIC
 
         def take(data, info, sim_now=None):
             if self.write_error is not None:
                 self._drop()
                 return
+            if clock and sim_time:
+                self._tick(data)
             if not sim_time:
                 log_time = info['received_timestamp']
             else:
-                log_time = sim_now if sim_now is not None else now().nanoseconds
+                log_time = sim_now if sim_now is not None else self.sim_now
             seq = info['publication_sequence_number'] or 0
             add(seq)
             try:
@@ -287,18 +311,21 @@ class Recorder(Node):
                 self._write_failed(err)
 
         def on_message(data, info):
-            # sim time moves only in the time source's /clock callback, between two executor
-            # callbacks: one reading serves the whole batch (the clock call costs more than
-            # the rest of a take)
-            sim_now = now().nanoseconds if sim_time else None
-            take(data, info, sim_now)
-            # every topic, not only this one: a wake-up of the executor (a wait set of ~30
-            # subscriptions rebuilt in Python) costs more than taking a message, so one wake-up
-            # takes everything queued (the loop then sleeps BATCH_S to let a batch gather)
-            self.drain(DRAIN_LIMIT, sim_now)
+            # only an executor calls this (the loop takes the queues itself, :meth:`poll`)
+            take(data, info)
+            self.drain(DRAIN_LIMIT)
 
         on_message.take = take
         return on_message
+
+    def _tick(self, data) -> None:
+        """Advance the recorder's sim time to a raw /clock message's stamp (never back)."""
+        try:
+            stamp = decode_clock(data)
+        except ValueError:
+            return  # recorded as it is; it does not move the time
+        if stamp > self.sim_now:
+            self.sim_now = stamp
 
     def _flush(self) -> None:
         if not self._closed and self.write_error is None:
@@ -356,17 +383,30 @@ class Recorder(Node):
 
     # -- closing ---------------------------------------------------------------------------
 
-    def drain(self, limit: Optional[int] = None, sim_now: Optional[int] = None) -> None:
+    def poll(self, now: float) -> None:
+        """
+        One turn of the recorder's loop at wall time ``now`` (s, monotonic).
+
+        Take every queued message (:meth:`drain`), then poll the graph and flush when due.
+        """
+        self.drain(DRAIN_LIMIT)
+        for what, period in self._periods.items():
+            if now >= self._due[what]:
+                self._due[what] = now + period
+                (self._discover if what == 'discover' else self._flush)()
+
+    def drain(self, limit: Optional[int] = None) -> None:
         """
         Take what is queued on every topic (at most ``limit`` per topic; None: everything).
 
-        Called from every message callback, and at shutdown (DDS may hold acknowledged samples).
-        ``sim_now``: the node clock's time (ns) to log the messages with in sim time (default:
-        read it here).
+        ``/clock`` first (in sim time, the newest stamp taken is the log time of what follows).
+        Called by the loop every :data:`BATCH_S`, and at shutdown (DDS may hold acknowledged
+        samples).
         """
-        if sim_now is None and self._sim_time and self.context.ok():
-            sim_now = self._now().nanoseconds
-        for name, sub in list(self._subs.items()):
+        subs = sorted(self._subs.items(), key=lambda item: item[0] != CLOCK_TOPIC)
+        if self._time_sub is not None:
+            self._take_time(limit)
+        for name, sub in subs:
             take = sub.callback.take
             try:
                 with sub.handle:
@@ -375,10 +415,23 @@ class Recorder(Node):
                         item = sub.handle.take_message(sub.msg_type, True)
                         if item is None:
                             break
-                        take(item[0], item[1], sim_now)
+                        take(item[0], item[1])
                         n += 1
             except Exception:  # noqa: BLE001 - handle already invalid at teardown
                 continue
+
+    def _take_time(self, limit: Optional[int]) -> None:
+        """Take the time-only /clock subscription's queue (use_sim_time, /clock not recorded)."""
+        sub = self._time_sub
+        try:
+            with sub.handle:
+                for _ in range(limit or DRAIN_LIMIT):
+                    item = sub.handle.take_message(sub.msg_type, True)
+                    if item is None:
+                        break
+                    self._tick(item[0])
+        except Exception:  # noqa: BLE001 - handle already invalid at teardown
+            return
 
     def close(self) -> int:
         """Drain, close the bag, log the per-topic table; returns the number of lost messages."""
@@ -537,8 +590,13 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None,
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         try:
+            services_due = 0.0
             while not stop.requested and not node.stop_requested:
-                executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+                now = time.monotonic()
+                node.poll(now)
+                if now >= services_due:  # parameter services (and nothing that takes data)
+                    services_due = now + SERVICE_PERIOD_S
+                    executor.spin_once(timeout_sec=0.0)
                 time.sleep(BATCH_S)  # let the next batch gather (the queues are 5000 deep)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
