@@ -11,9 +11,14 @@ The main job: one scenario (default rehab) on the lockstep ROS graph, with a rea
 2. shows progress (sim time vs duration, real-time factor);
 3. at sim time ``intention-at`` publishes ``fast`` on ``/gait/intention`` (as a user would with
    ``ros2 topic pub --once /gait/intention std_msgs/msg/String "{data: fast}"``);
-4. collects every ``/<joint>/controller_state`` and, when the launch has ended (exit 0),
-   prints the summary metrics and writes ``DIR/metrics.json`` (same keys as the in-process
-   experiment's).
+4. when the launch has ended (exit 0), prints the summary metrics and writes
+   ``DIR/metrics.json`` (same keys as the in-process experiment's), computed from every
+   ``/<joint>/controller_state``: read from the bag the recorder wrote (the default), or,
+   with ``--no-record``, collected by this job's node while the graph runs.
+
+The observer costs the graph nothing it can avoid: no executor wakes for a message (its loop
+takes the newest ``/clock`` raw every few milliseconds), and with a bag it subscribes to no
+controller topic (the recorder already has them).
 
 Steps 1-3 are reusable (the comparison study, :mod:`exo_bringup.study`, runs them once per
 run): :func:`launch_command` builds the launch command line, :func:`run_graph` runs it with the
@@ -42,6 +47,9 @@ RECORDER_NODE = 'recorder'
 SETTLE_S = 0.5
 #: Sim seconds between two progress lines.
 PROGRESS_EVERY_S = 1.0
+#: Wall s between two turns of the observer's loop (the intention is published within one turn
+#: of the sim time it is due at, and the gait takes it at its next uncovered chunk anyway).
+POLL_S = 0.005
 _SWITCH_LINE = 'switch to fast mode scheduled at t = '
 
 
@@ -218,13 +226,18 @@ class _Observer:
     subscription) until the intention can be delivered (``/gait/intention`` is volatile: the
     gait node, and the recorder, must be matched before it is published) and the recorder has
     subscribed to the topics the report needs.
+
+    No executor spins the node: :meth:`follow` takes the newest ``/clock`` (raw, keep last 1)
+    and, when collecting, the queued controller states (raw, decoded here) every
+    :data:`POLL_S`. An executor woken by every ``/clock`` sample, and the ten controller
+    topics deserialized into Python messages, had cost the graph about half its speed.
     """
 
     def __init__(self, name: str, *, collect: bool, intention_at: Optional[float],
                  recorder: Optional[str]):
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,
+                               ReliabilityPolicy)
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import Float64MultiArray, String
 
@@ -233,22 +246,23 @@ class _Observer:
         from exo_graph import qos as graph_qos
 
         keep_all = QoSProfile(history=HistoryPolicy.KEEP_ALL,
-                              reliability=ReliabilityPolicy.RELIABLE)
-        self.node = rclpy.create_node(name)
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        latest = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                            reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.node = rclpy.create_node(name, start_parameter_services=False)
         self.rows = {j: [] for j in ACTUATED_JOINTS}
         self.now = 0.0
+        self._states = []
         if collect:
-            for j in ACTUATED_JOINTS:
-                self.node.create_subscription(
-                    Float64MultiArray, contract.controller_state_topic(j),
-                    lambda m, j=j: self.rows[j].append(tuple(m.data)), keep_all)
-        self.node.create_subscription(Clock, contract.CLOCK_TOPIC, self._on_clock,
-                                      graph_qos.CLOCK_QOS)
+            self._states = [(j, self.node.create_subscription(
+                Float64MultiArray, contract.controller_state_topic(j), _never, keep_all,
+                raw=True)) for j in ACTUATED_JOINTS]
+        self._clock = self.node.create_subscription(Clock, contract.CLOCK_TOPIC, _never,
+                                                    latest, raw=True)
         self._string = String
         self.intention = self.node.create_publisher(String, contract.INTENTION_TOPIC,
                                                     graph_qos.INTENTION_QOS)
-        self.executor = SingleThreadedExecutor()
-        self.executor.add_node(self.node)
         self.intention_at = intention_at
         self.recorder = recorder
         self.needed = recorded_topics() if recorder else []
@@ -260,8 +274,23 @@ class _Observer:
         if not self.held:
             self._release_start()
 
-    def _on_clock(self, msg) -> None:
-        self.now = msg.clock.sec + msg.clock.nanosec * 1e-9
+    def _take(self) -> None:
+        """Take the newest /clock and (collecting) every queued controller state."""
+        from exo_graph.codecs import decode_clock, decode_float64_multi_array
+        item = _take_last(self._clock)
+        if item is not None:
+            try:
+                self.now = decode_clock(item) / 1e9
+            except ValueError:
+                pass  # not a clock: the time stays
+        for joint, sub in self._states:
+            rows = self.rows[joint]
+            with sub.handle:
+                while True:
+                    got = sub.handle.take_message(sub.msg_type, True)
+                    if got is None:
+                        break
+                    rows.append(tuple(decode_float64_multi_array(got[0]).data))
 
     def _ready_to_start(self) -> bool:
         node = self.node
@@ -273,20 +302,20 @@ class _Observer:
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
         from exo_graph import contract
-        # only for the simulator's wait_for (discovery): raw, nothing is deserialised; one
-        # sample kept, so this node never lags behind /clock while the graph runs
+        # only for the simulator's wait_for (discovery): raw, never taken; one sample kept
         latest_only = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                                 reliability=ReliabilityPolicy.RELIABLE)
-        self.node.create_subscription(JointState, contract.JOINT_STATES_TOPIC, lambda m: None,
+                                 reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.node.create_subscription(JointState, contract.JOINT_STATES_TOPIC, _never,
                                       latest_only, raw=True)
 
     def follow(self, launch, duration: float, say: Callable[[str], None]) -> int:
-        """Spin until the launch exits: release step 0, send the intention, show progress."""
+        """Poll until the launch exits: release step 0, send the intention, show progress."""
         ready_since = None
         next_report = PROGRESS_EVERY_S
         code = None
         while code is None:
-            self.executor.spin_once(timeout_sec=0.05)
+            time.sleep(POLL_S)
+            self._take()
             code = launch.poll()
             if self.held:
                 if ready_since is None and self._ready_to_start():
@@ -321,11 +350,37 @@ class _Observer:
         """Take what is still queued until every joint has ``steps`` rows (or the timeout)."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and min(len(r) for r in self.rows.values()) < steps:
-            self.executor.spin_once(timeout_sec=0.05)
+            self._take()
+            time.sleep(POLL_S)
 
     def close(self) -> None:
-        self.executor.shutdown()
         self.node.destroy_node()
+
+
+def _never(_msg) -> None:  # pragma: no cover - no executor spins the observer
+    """Stand in as the callback of the observer's subscriptions (its loop takes them)."""
+
+
+def _take_last(sub):
+    """Return the newest raw message queued on ``sub`` (None if none); drop the older."""
+    last = None
+    with sub.handle:
+        while True:
+            got = sub.handle.take_message(sub.msg_type, True)
+            if got is None:
+                return last
+            last = got[0]
+
+
+def records_from_bag(bag: os.PathLike) -> Dict[str, 'object']:
+    """
+    Every joint's controller-state rows from a run's bag, on the run's common time axis.
+
+    Read with the report's reader (:func:`exo_bringup.report.read_run`): the rows the graph's
+    controllers published, as the observer would have collected them.
+    """
+    from exo_bringup.report import read_run
+    return read_run(os.fspath(bag), 'main_job', quiet=True).records
 
 
 def switch_time_from_log(log_path: os.PathLike) -> Optional[float]:
@@ -381,7 +436,8 @@ def main(args=None) -> int:
     rclpy.init()
     try:
         result = run_graph(cmd, duration=ns.duration, intention_at=ns.intention_at,
-                           log_path=log_path, recorder=RECORDER_NODE if ns.record else None)
+                           log_path=log_path, collect=not ns.record,
+                           recorder=RECORDER_NODE if ns.record else None)
     except KeyboardInterrupt:
         print('main_job: interrupted', file=sys.stderr)
         return 130
@@ -392,9 +448,17 @@ def main(args=None) -> int:
         print(f'main_job: error: the graph exited with code {code} (see {log_path})',
               file=sys.stderr)
         return 1
+    if ns.record:
+        from exo_bringup.report import ReportError
+        try:
+            rows = records_from_bag(out / 'bag')
+        except ReportError as exc:
+            print(f'main_job: error: the bag {out / "bag"}: {exc}', file=sys.stderr)
+            return 1
     n = min(len(r) for r in rows.values())
+    what = 'recorded' if ns.record else 'received'
     if n < int(round(ns.duration * 1000)):
-        print(f'main_job: error: received {n} controller states per joint, expected '
+        print(f'main_job: error: {what} {n} controller states per joint, expected '
               f'{int(round(ns.duration * 1000))}', file=sys.stderr)
         return 1
     records = {j: np.array(r[:n]) for j, r in rows.items()}
