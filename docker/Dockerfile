@@ -24,7 +24,7 @@ RUN apt-get update \
  && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /work/exo
-COPY requirements.txt ./
+COPY requirements.txt requirements-test.txt ./
 COPY tools/ros2_lite tools/ros2_lite
 
 # .venv on the image's python3 (3.12) with the system site packages, so that the image's apt
@@ -41,7 +41,8 @@ COPY tools/ros2_lite tools/ros2_lite
 # sys.executable, so the installed entry points get the venv's python in their shebang.
 RUN python3 -m venv --system-site-packages .venv \
  && python3 -c 'import numpy; print("numpy==" + numpy.__version__)' > /tmp/constraints.txt \
- && grep -Ev '^[[:space:]]*(#|$)|^(ros-jazzy-|colcon-|setuptools==|numpy==)' requirements.txt \
+ && cat requirements.txt requirements-test.txt \
+    | grep -Ev '^[[:space:]]*(#|$)|^(ros-jazzy-|colcon-|setuptools==|numpy==)' \
       > /tmp/requirements-image.txt \
  && .venv/bin/python -m pip install -c /tmp/constraints.txt -r /tmp/requirements-image.txt \
  && .venv/bin/python -m pip install --no-deps -e tools/ros2_lite \
@@ -52,11 +53,13 @@ RUN python3 -m venv --system-site-packages .venv \
 
 COPY . .
 
-# Mark the venv as up to date for scripts/setup.sh (its stamp is the sha256 of requirements.txt
-# and tools/ros2_lite/pyproject.toml) so that it does not pip-install requirements.txt over the
-# image's ROS; setup.sh then only runs the colcon build of ros2_ws (--symlink-install).
+# Mark the venv as up to date for scripts/setup.sh (its stamps are the sha256 of requirements.txt
+# and tools/ros2_lite/pyproject.toml, and of requirements-test.txt) so that it does not
+# pip-install them over the image's ROS; setup.sh then only runs the colcon build of ros2_ws
+# (--symlink-install). The tests' Chromium comes with the test command (setup.sh --tests).
 RUN cat requirements.txt tools/ros2_lite/pyproject.toml | sha256sum | cut -d' ' -f1 \
       > .venv/.exo-stamp \
+ && sha256sum < requirements-test.txt | cut -d' ' -f1 > .venv/.exo-test-stamp \
  && source /opt/ros/jazzy/setup.bash \
  && bash scripts/setup.sh
 

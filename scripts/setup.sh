@@ -2,10 +2,19 @@
 # Idempotent set-up on a fresh machine: a Python 3.11 virtual environment in .venv with the
 # pinned requirements, the project's `ros2` command (tools/ros2_lite), and the colcon-built
 # workspace overlay in ros2_ws/install. Re-running it only redoes what changed.
+#   bash scripts/setup.sh           what the project's commands need (scripts/main.sh runs this)
+#   bash scripts/setup.sh --tests   also what only the tests need: requirements-test.txt and
+#                                   Debian's headless Chromium (scripts/test.sh runs this)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 venv="$root/.venv"
+tests=
+case "${1:-}" in
+  --tests) tests=1 ;;
+  "") ;;
+  *) echo "setup: unknown option '$1' (usage: scripts/setup.sh [--tests])" >&2; exit 2 ;;
+esac
 # one set-up at a time (parallel shells, CI): wait for the lock
 exec 9>"$root/.setup.lock"
 flock 9
@@ -51,9 +60,16 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$venv/.exo-stamp" 2>/dev/null)" != "
   stamp_of > "$venv/.exo-stamp"
 fi
 
+if [ -n "$tests" ] && [ "$(cat "$venv/.exo-test-stamp" 2>/dev/null)" != "$(sha256sum < requirements-test.txt | cut -d' ' -f1)" ]; then
+  log "installing the tests' pinned requirements (requirements-test.txt)"
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r requirements-test.txt \
+    > "$venv/pip-install-test.log" 2>&1 || { grep -v "is ignored: it is neither" "$venv/pip-install-test.log" >&2; exit 1; }
+  sha256sum < requirements-test.txt | cut -d' ' -f1 > "$venv/.exo-test-stamp"
+fi
+
 # The report page test (tests/exo_bringup/test_report_browser.py) opens report.html in Debian's
-# headless Chromium.
-if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then
+# headless Chromium: the tests' set-up only.
+if [ -n "$tests" ] && { [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; }; then
   command -v apt-get >/dev/null 2>&1 || {
     echo "setup: /usr/bin/chromium or /usr/bin/chromedriver is missing and there is no apt-get: install Debian's chromium and chromium-driver" >&2; exit 1; }
   log "installing Debian's chromium and chromium-driver (apt-get, log: $venv/apt-install.log)"
