@@ -520,12 +520,17 @@ def test_budget_figures_judge_and_name_the_cpu_budget():
         'stepping thread used 0.100 ms of CPU per 1 ms step (10% of the period; the simulator '
         'process 0.40 CPU s per s), 0.0% of the steps started more than 1 ms late, safe torque '
         'off on 0.2% of them')
-    busy = BudgetFigures(steps=500, wall_s=0.5, thread_cpu_s=0.3, process_cpu_s=0.45,
+    busy = BudgetFigures(steps=500, wall_s=0.5, thread_cpu_s=0.45, process_cpu_s=0.5,
                          late_fraction=0.0, off_fraction=0.0, period_s=0.001)
-    assert busy.too_slow(0.01)                   # 0.6 ms of a 1 ms period
+    assert busy.too_slow(0.01)                   # 0.9 ms of a 1 ms period
+    assert not BudgetFigures(steps=500, wall_s=0.5, thread_cpu_s=0.35, process_cpu_s=0.4,
+                             late_fraction=0.0, off_fraction=0.0, period_s=0.001).too_slow(0.01)
     late = BudgetFigures(steps=500, wall_s=0.5, thread_cpu_s=0.05, process_cpu_s=0.2,
-                         late_fraction=0.02, off_fraction=0.0, period_s=0.001)
+                         late_fraction=0.06, off_fraction=0.0, period_s=0.001)
     assert late.too_slow(0.01) and not late.too_slow(0.05)
+    assert not BudgetFigures(steps=500, wall_s=0.5, thread_cpu_s=0.05, process_cpu_s=0.2,
+                             late_fraction=0.02, off_fraction=0.0,
+                             period_s=0.001).too_slow(0.01)
     starved = BudgetFigures(steps=500, wall_s=0.5, thread_cpu_s=0.05, process_cpu_s=0.2,
                             late_fraction=0.0, off_fraction=0.3, period_s=0.001)
     assert starved.too_slow(0.01)
@@ -537,3 +542,22 @@ def test_budget_figures_judge_and_name_the_cpu_budget():
 def test_cpu_budget_bad_window():
     with pytest.raises(ValueError, match='steps'):
         CpuBudget(0.0, 0)
+
+
+def test_wake_lead_follows_the_wake_up_latency_within_its_bounds():
+    from exo_sim.stepping import WakeLead
+    lead = WakeLead(low=10e-6, high=200e-6, factor=2.0, alpha=0.5)
+    assert lead.lead == 10e-6
+    lead.observe(1.0, 1.0 + 40e-6)            # latency 40 us: EWMA (5 + 40) / 2 = 22.5 us
+    assert lead.latency == pytest.approx(22.5e-6) and lead.lead == pytest.approx(45e-6)
+    lead.observe(2.0, 1.9)                      # woke early: latency 0
+    assert lead.lead == pytest.approx(22.5e-6)
+    for _ in range(20):
+        lead.observe(3.0, 3.01)                 # 10 ms late, again and again
+    assert lead.lead == 200e-6                  # at most high
+    for _ in range(40):
+        lead.observe(4.0, 4.0)
+    assert lead.lead == 10e-6                   # at least low
+    for bad in ({'low': -1e-6}, {'low': 3e-4}, {'factor': 0.0}, {'alpha': 0.0}, {'alpha': 2.0}):
+        with pytest.raises(ValueError):
+            WakeLead(**bad)

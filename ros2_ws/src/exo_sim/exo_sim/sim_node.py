@@ -82,7 +82,7 @@ from exo_graph.throttle import shorten, Throttle
 from exo_sim.messages import JOINT_STATES_FRAME, time_msg
 from exo_sim.noise import MeasurementNoise
 from exo_sim.stepping import (BudgetFigures, CpuBudget, LockstepStepper, Offer,
-                              RealtimeStepper, SlowStep, Stall)
+                              RealtimeStepper, SlowStep, Stall, WakeLead)
 
 #: The controller layer's node names are this prefix + the joint name.
 #: Exit code of a completed realtime run that was not under control.
@@ -664,14 +664,11 @@ class _Realtime:
     The realtime mode's graph side: state 0 until every joint answers, then a 1 kHz thread.
 
     The thread owns the schedule (absolute deadlines on ``time.perf_counter``: it sleeps until
-    the deadline, takes the commands that arrived (:class:`CommandIntake`), steps and
-    publishes); the executor thread delivers the reference and runs the timers.
+    shortly before the deadline (:class:`exo_sim.stepping.WakeLead`) and spins the rest, takes
+    the commands that arrived (:class:`CommandIntake`), steps and publishes); the executor
+    thread delivers the reference and runs the timers.
     """
 
-    #: Sleep until this long before a deadline, then spin (s). 0: sleep to the deadline. Under
-    #: SCHED_FIFO a sleep wakes within a few tens of us; a spin of 0.1 ms per step cost a
-    #: tenth of the simulator's core and counts against the kernel's realtime budget.
-    SPIN_S = 0.0
     #: Steps after which the simulator judges whether the machine keeps up (the first half
     #: second), and warns if not.
     EARLY_CHECK_STEPS = 500
@@ -772,16 +769,19 @@ class _Realtime:
 
     def _steps(self) -> None:
         st = self.stepper
-        spin = self.SPIN_S
         clock = time.perf_counter
+        sleep = time.sleep
         take = self.take_commands
+        wake = WakeLead()  # sleep to the deadline less the learnt wake-up latency, then spin
         st.start(self._plant, clock())
         budget = CpuBudget(clock(), self.EARLY_CHECK_STEPS)
         while not self._stop.is_set() and self.node.context.ok():
             deadline = st.deadline()
+            target = deadline - wake.lead
             now = clock()
-            if deadline - now > spin:
-                time.sleep(deadline - now - spin)
+            if target > now:
+                sleep(target - now)
+                wake.observe(target, clock())
             while clock() < deadline:
                 pass
             start = clock()

@@ -36,7 +36,8 @@ from exo_description.model import ACTUATED_JOINTS
 from exo_graph.contract import STEP_NS
 
 __all__ = ['Observation', 'Offer', 'Advanced', 'SlowStep', 'Stall', 'LockstepStepper',
-           'JitterStats', 'Verdict', 'RealtimeStepper', 'BudgetFigures', 'CpuBudget']
+           'JitterStats', 'Verdict', 'RealtimeStepper', 'BudgetFigures', 'CpuBudget',
+           'WakeLead']
 
 
 @dataclass(frozen=True)
@@ -623,7 +624,10 @@ class BudgetFigures:
     #: A step that starts later than this (us) counts as late here.
     LATE_US = 1000.0
     #: Above this share of the period, the stepping thread alone leaves too little room.
-    BUSY_LIMIT = 0.5
+    BUSY_LIMIT = 0.8
+    #: Late steps count against the machine beyond this many times the run's limit: the
+    #: first steps of a run that ends under control are often late on 1-2 % of them.
+    LATE_FACTOR = 5.0
 
     @property
     def step_cpu_s(self) -> float:
@@ -644,11 +648,11 @@ class BudgetFigures:
         """
         Whether the machine does not keep up with the period.
 
-        The stepping thread needs more than :attr:`BUSY_LIMIT` of the period, or more than
-        ``limit`` (the run's ``max_safe_torque_off``) of the steps were late or without a fresh
-        command for some joint.
+        The stepping thread needs more than :attr:`BUSY_LIMIT` of the period, more than
+        :attr:`LATE_FACTOR` times ``limit`` (the run's ``max_safe_torque_off``) of the steps were
+        late, or more than ``limit`` of them lacked a fresh command for some joint.
         """
-        return (self.busy > self.BUSY_LIMIT or self.late_fraction > limit
+        return (self.busy > self.BUSY_LIMIT or self.late_fraction > self.LATE_FACTOR * limit
                 or self.off_fraction > limit)
 
     def text(self, slow: bool) -> str:
@@ -702,3 +706,35 @@ class CpuBudget:
                              late_fraction=late / steps,
                              off_fraction=(stepper.steps - stepper.fresh_steps) / steps,
                              period_s=stepper.dt)
+
+
+# ---------------------------------------------------------------------------- waking up
+class WakeLead:
+    """
+    How long before a deadline a sleep should end: the sleeps' own recent wake-up latency.
+
+    A sleeping thread wakes some tens of microseconds after the time it asked for (more on a
+    virtual CPU that halted meanwhile). Asking for ``deadline - lead`` and spinning the rest
+    starts the step on time at the cost of the spin; a fixed spin of 0.1 ms a step cost a
+    tenth of a core, most of it spent waiting after an early wake. The lead follows the
+    latency: ``factor`` times its exponential moving average (weight ``alpha`` per sleep),
+    within ``[low, high]`` seconds.
+    """
+
+    def __init__(self, *, low: float = 10e-6, high: float = 200e-6, factor: float = 1.5,
+                 alpha: float = 0.05) -> None:
+        if not 0 <= low <= high:
+            raise ValueError(f'low, high: expected 0 <= low <= high, got {low!r}, {high!r}')
+        if not (factor > 0 and 0 < alpha <= 1):
+            raise ValueError(f'factor, alpha: expected > 0 and in (0, 1], got {factor!r}, '
+                             f'{alpha!r}')
+        self.low, self.high, self.factor, self.alpha = low, high, factor, alpha
+        self.latency = low / factor
+        self.lead = low
+
+    def observe(self, asked: float, woke: float) -> None:
+        """Learn from one sleep that was to end at ``asked`` and ended at ``woke``."""
+        latency = woke - asked if woke > asked else 0.0
+        self.latency += self.alpha * (latency - self.latency)
+        lead = self.factor * self.latency
+        self.lead = self.low if lead < self.low else (self.high if lead > self.high else lead)
