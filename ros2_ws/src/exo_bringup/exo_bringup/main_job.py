@@ -269,6 +269,7 @@ class _Observer:
         self.readers = (1 + (1 if recorder else 0)) if intention_at is not None else 0
         self.held = bool(self.needed or self.readers)
         self.sent_at: Optional[float] = None
+        self._start_sub = None
         self.wall0: Optional[float] = None
         self.wall_end: Optional[float] = None
         if not self.held:
@@ -302,11 +303,12 @@ class _Observer:
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
         from exo_graph import contract
-        # only for the simulator's wait_for (discovery): raw, never taken; one sample kept
+        # only for the simulator's wait_for (discovery): raw, never taken; one sample kept;
+        # destroyed once the run has started (a 1 kHz reader costs the simulator a send a step)
         latest_only = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                                  reliability=ReliabilityPolicy.BEST_EFFORT)
-        self.node.create_subscription(JointState, contract.JOINT_STATES_TOPIC, _never,
-                                      latest_only, raw=True)
+        self._start_sub = self.node.create_subscription(
+            JointState, contract.JOINT_STATES_TOPIC, _never, latest_only, raw=True)
 
     def follow(self, launch, duration: float, say: Callable[[str], None]) -> int:
         """Poll until the launch exits: release step 0, send the intention, show progress."""
@@ -329,6 +331,9 @@ class _Observer:
             t = self.now
             if t > 0 and self.wall0 is None:
                 self.wall0 = time.monotonic()
+                if self._start_sub is not None:  # step 0 has gone: the simulator needs it no more
+                    self.node.destroy_subscription(self._start_sub)
+                    self._start_sub = None
             if self.sent_at is None and self.intention_at is not None and t >= self.intention_at:
                 self.intention.publish(self._string(data='fast'))
                 self.sent_at = t
