@@ -69,3 +69,47 @@ def test_stopped_controller_is_an_overload_and_the_run_exits_3(ros_domain_id):
     assert 1 <= sim.output.count('realtime overload') <= 7
     for p in procs:
         p.assert_no_traceback()
+
+
+def _log_time(line):
+    """The wall time (s) of a ROS log line: ``[LEVEL] [seconds.nanoseconds] [node]: ...``."""
+    return float(re.search(r'\] \[(\d+\.\d+)\] \[', line).group(1))
+
+
+def test_a_loop_that_cannot_keep_up_is_named_within_the_first_second(ros_domain_id):
+    """
+    Controllers that cannot answer (stopped from the start) make the first half second an
+    overload: the simulator warns then, naming the CPU its stepping thread used per step, long
+    before its end-of-run verdict.
+    """
+    procs = [
+        ros2_run('sim', 'exo_sim', 'sim_node', '--ros-args', '-p', 'mode:=realtime',
+                 '-p', 'duration:=3.0'),
+        ros2_run('gait', 'exo_gait', 'gait_node'),
+        ros2_run('controllers', 'exo_control', 'mfanftsmc_node', '--ros-args',
+                 '-p', 'mode:=realtime', '-p', 'controller:=mfc'),
+    ]
+    sim, gait, ctl = procs
+    try:
+        started = sim.wait_for_line(r'the 1 kHz schedule starts')
+        ctl.signal(signal.SIGSTOP)
+        warning = sim.wait_for_line(r'realtime: this machine looks too slow for the 1 kHz loop')
+        ctl.signal(signal.SIGCONT)
+        code = sim.wait(timeout=120)
+        codes = {p.name: p.stop() for p in (ctl, gait)}
+    finally:
+        for p in procs:
+            p.kill_group()
+    assert code == 3, sim.output[-3000:]
+    assert codes == {'controllers': 0, 'gait': 0}
+    assert '[WARN]' in warning
+    assert re.search(r'in the first 500 steps the stepping thread used \d+\.\d{3} ms of CPU per '
+                     r'1 ms step \(\d+% of the period; the simulator process \d+\.\d\d CPU s '
+                     r'per s\), [\d.]+% of the steps started more than 1 ms late, safe torque '
+                     r'off on [\d.]+% of them; expect a NOT-under-control verdict', warning)
+    off = float(re.search(r'safe torque off on ([\d.]+)% of them', warning).group(1))
+    assert off > 1.0
+    # within the first second of the schedule (500 steps of 1 ms, plus the log's own delay)
+    assert _log_time(warning) - _log_time(started) < 1.5
+    for p in procs:
+        p.assert_no_traceback()
