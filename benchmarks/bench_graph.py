@@ -32,6 +32,12 @@ Cases (each run in its own ROS domain, 220..230, localhost-only discovery):
     waiting for the controller_state replies too; one sim process and one controllers process
     with 10 nodes (``pingpong``) or 10 controllers processes with one node each
     (``pingpong_separate``).
+``main_job`` / ``main_job_norecord``
+    ``ros2 run exo_bringup main_job --duration S --intention-at S/2`` (with its bag, and with
+    ``--no-record``): the same launch with the main job's observer node (it holds step 0, sends
+    the intention, shows progress and, without a bag, collects the controller states); timed
+    from the simulator's lines in the job's ``launch.log``, against ``composed_record`` and
+    ``composed`` of the same round (target >= 0.9: no observer tax).
 ``realtime`` / ``realtime_separate``
     ``mode:=realtime``: the simulator's exit line ``realtime counters: ...`` (step-start
     lateness, overruns, late commands, fresh-command fraction, safe-torque-off steps per
@@ -40,7 +46,8 @@ Cases (each run in its own ROS domain, 220..230, localhost-only discovery):
 
 Ratios, per round (the runs of one round are close in time and share the machine's background
 load), median over the rounds; also of the medians and of the best runs: ``composed/bare``
-(target >= 1.0) and ``composed_record/bare`` (target >= 0.8), and the older
+(target >= 1.0), ``composed_record/bare`` (target >= 0.8), ``main_job/composed_record`` and
+``main_job_norecord/composed`` (target >= 0.9), and the older
 ``composed|separate / pingpong|pingpong_separate``. The targets are printed, not enforced.
 
 Cases are interleaved (one round of every case per repeat) so that the machine's background
@@ -72,14 +79,18 @@ from typing import Dict, List, Optional
 HERE = Path(__file__).resolve().parent
 PINGPONG = HERE / 'pingpong.py'
 CASES = ('composed', 'composed_record', 'separate', 'bare', 'pingpong', 'pingpong_separate',
-         'realtime', 'realtime_separate')
+         'realtime', 'realtime_separate', 'main_job', 'main_job_norecord')
 DEFAULT_CASES = CASES
 #: Lockstep graph cases (timed from the simulator's log lines).
 GRAPH_CASES = ('composed', 'composed_record', 'separate')
 #: Ping-pong cases (pingpong.py), timed the same way.
 PINGPONG_CASES = ('bare', 'pingpong', 'pingpong_separate')
+#: The main job (``ros2 run exo_bringup main_job``: the same launch with its observer node),
+#: with and without the bag; timed from the simulator's lines in its launch.log.
+MAIN_JOB_CASES = ('main_job', 'main_job_norecord')
 #: (graph case, reference case, target ratio or None): the same-round ratios reported.
 RATIOS = (('composed', 'bare', 1.0), ('composed_record', 'bare', 0.8),
+          ('main_job', 'composed_record', 0.9), ('main_job_norecord', 'composed', 0.9),
           ('composed', 'pingpong', None), ('separate', 'pingpong_separate', None),
           ('separate', 'pingpong', None))
 DOMAIN_FIRST, DOMAIN_LAST = 220, 230
@@ -403,6 +414,28 @@ def run_case(case: str, sim_seconds: float, domain: int, timeout: float,
             p.finish()
         lines = sim.lines + [ln for c in ctl for ln in c.lines]
         result.update(parse_log(sim.lines, 'pingpong_sim'))
+    elif case in MAIN_JOB_CASES:
+        tmp = Path(tempfile.mkdtemp(prefix='bench_graph_main_job_'))
+        argv = ['ros2', 'run', 'exo_bringup', 'main_job', '--duration', f'{sim_seconds:g}',
+                '--intention-at', f'{sim_seconds / 2:g}', '--out', str(tmp / 'out')]
+        if case == 'main_job_norecord':
+            argv.append('--no-record')
+        job = Proc(argv, env)
+        code = job.wait(timeout)
+        result['hang'] = code is None
+        if code is None:
+            result['sigint_exit_code'] = job.interrupt(grace=20.0)
+        result['exit_code'] = job.popen.returncode
+        job.finish()
+        log = tmp / 'out' / 'launch.log'
+        launch_lines = log.read_text(errors='replace').splitlines() if log.is_file() else []
+        lines = job.lines + launch_lines
+        result.update(parse_log(launch_lines, 'sim_node'))
+        result['process_exit_codes'] = process_exit_codes(launch_lines)
+        if case == 'main_job':
+            result['recorder'] = recorder_table(launch_lines)
+            result['missing_at_start'] = short_topics(result['recorder'], steps)
+        shutil.rmtree(tmp, ignore_errors=True)
     else:
         layout = 'separate' if case.endswith('separate') else 'composed'
         mode = 'realtime' if case.startswith('realtime') else 'lockstep'
@@ -440,11 +473,36 @@ def run_case(case: str, sim_seconds: float, domain: int, timeout: float,
     return result
 
 
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), or the platform's processor string."""
+    try:
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def simd_level() -> str:
+    """numpy's dispatched SIMD groups found on this CPU, and OpenBLAS's kernel (core name)."""
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__ as features
+        from numpy._core._multiarray_umath import __cpu_dispatch__ as dispatch
+        found = [f for f in dispatch if features.get(f)]
+    except ImportError:
+        found = []
+    from exo_graph.numerics import blas_core
+    return (f'numpy SIMD {" ".join(found) or "baseline only"}; OpenBLAS kernel '
+            f'{blas_core() or "unknown"}')
+
+
 def machine_line() -> str:
-    """CPU count, load averages and Python: the context of the figures."""
+    """CPU model, SIMD level, CPU count, load averages, Python: the context of the figures."""
     load = ', '.join(f'{v:.2f}' for v in os.getloadavg())
-    return (f'{time.strftime("%Y-%m-%d %H:%M:%S %Z")}; {os.cpu_count()} CPU(s); load average '
-            f'(1, 5, 15 min) {load}; Python {platform.python_version()}')
+    return (f'{time.strftime("%Y-%m-%d %H:%M:%S %Z")}; {cpu_model()}; {simd_level()}; '
+            f'{os.cpu_count()} CPU(s); load average (1, 5, 15 min) {load}; Python '
+            f'{platform.python_version()}')
 
 
 def _median(values):
@@ -476,17 +534,18 @@ def summarize(results: List[dict]) -> dict:
                                      for r in runs)
             s['controllers_needed_sigkill'] = sum(r.get('controllers_needed_sigkill', 0)
                                                   for r in runs)
-        if case in GRAPH_CASES:
+        if case in GRAPH_CASES + MAIN_JOB_CASES:
             s['slow_steps'] = sum(r.get('slow_steps', 0) for r in runs)
             s['step0_waits_s'] = [round(r['step0_wait_s'], 2) for r in runs
                                   if r.get('step0_wait_s')]
-        if case == 'composed_record':
+        if case in ('composed_record', 'main_job'):
             recs = [r.get('recorder') or {} for r in runs]
             s['recorded_messages'] = [rec.get('messages') for rec in recs]
             s['lost_messages'] = [rec.get('lost') for rec in recs]
             s['missing_vs_steps'] = [sum((r.get('missing_at_start') or {}).values())
                                      for r in runs]
-            s['bag_mib'] = _median([r.get('bag_bytes', 0) / 2 ** 20 for r in runs])
+            s['bag_mib'] = _median([r.get('bag_bytes', 0) / 2 ** 20 for r in runs
+                                    if r.get('bag_bytes')])
         if case.startswith('realtime'):
             keys = sorted({k for r in runs for k in r.get('counters', {})})
             med = {}
@@ -534,7 +593,7 @@ def summarize(results: List[dict]) -> dict:
 def print_summary(summary: dict, results: List[dict], sim_seconds: float) -> None:
     print(f'\n== lockstep graph vs ping-pong ({sim_seconds:g} s of sim time = '
           f'{int(round(sim_seconds * 1000))} steps per run; medians) ==')
-    for case in GRAPH_CASES + PINGPONG_CASES:
+    for case in GRAPH_CASES + MAIN_JOB_CASES + PINGPONG_CASES:
         s = summary.get(case)
         if not s:
             continue
@@ -544,7 +603,7 @@ def print_summary(summary: dict, results: List[dict], sim_seconds: float) -> Non
                      f'{s["stray_replies"]:g}')
         else:
             extra = f'  slow steps (>1 s) {s["slow_steps"]}'
-        if case == 'composed_record':
+        if case in ('composed_record', 'main_job'):
             extra += (f'; recorded {s["recorded_messages"]}, lost {s["lost_messages"]}, '
                       f'per-step messages missing (fewer than steps) {s["missing_vs_steps"]}, '
                       f'bag {s["bag_mib"]:.1f} MiB')
@@ -599,7 +658,7 @@ def markdown_summary(summary: dict, sim_seconds: float) -> str:
            f'{summary["machine"]["uptime_end"]}.', '',
            '| case | steps/s median (best) | RTF | runs (steps/s) | hangs / failed | notes |',
            '| --- | --- | --- | --- | --- | --- |']
-    for case in GRAPH_CASES + PINGPONG_CASES:
+    for case in GRAPH_CASES + MAIN_JOB_CASES + PINGPONG_CASES:
         s = summary.get(case)
         if not s:
             continue
@@ -610,7 +669,7 @@ def markdown_summary(summary: dict, sim_seconds: float) -> str:
             note = f'slow steps (>1 s) {s["slow_steps"]}'
             if s['step0_waits_s']:
                 note += f' (step 0 waited {", ".join(map(str, s["step0_waits_s"]))} s)'
-        if case == 'composed_record':
+        if case in ('composed_record', 'main_job'):
             lost = ', '.join(str(v) for v in s['lost_messages'])
             missing = ', '.join(str(v) for v in s['missing_vs_steps'])
             note += (f'; lost messages per run: {lost}; per-step messages missing per run: '

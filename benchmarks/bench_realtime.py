@@ -18,6 +18,11 @@ round, in this order):
 ``realtime_record`` / ``realtime_separate_record``
     the same with ``record:=true`` (the recorder shares the 2 cores with the graph).
 
+Per run, also the CPU seconds per wall second of every process of the launch (1.0 = one core
+busy), read from ``/proc/<pid>/stat`` from 1 s after the simulator's schedule starts to 2 s
+before the end (:class:`CpuSampler`); ``graph`` is the simulator, the gait node and the
+controllers together (the CPU budget; the recorder apart).
+
 Per run: the launch's exit code and every process's (the simulator exits 0 when under control,
 3 when not); the simulator's ``realtime counters: ...`` and ``realtime verdict: ...`` lines;
 its statistics file (counters, step-lateness and command-age histograms); for recorded runs
@@ -55,12 +60,14 @@ import argparse
 import json
 import math
 import os
+import re
 from pathlib import Path
 import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from typing import Dict, List, Optional
 
@@ -285,6 +292,63 @@ def age_figures(hist: Dict[str, int]) -> dict:
             'share_none': sum(v for a, v in items if a < 0) / total}
 
 
+_STARTED_AS = re.compile(r'\[(\S+?)-\d+\]: process started with pid \[(\d+)\]')
+#: The simulator's line when the measured part of a run begins.
+SCHEDULE_LINE = {'realtime': 'the 1 kHz schedule starts', 'lockstep': 'discovery complete'}
+
+
+def cpu_ticks(pid: int) -> Optional[int]:
+    """User + system CPU time of ``pid`` (clock ticks; None once it is gone)."""
+    try:
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return int(fields[11]) + int(fields[12])  # utime, stime (fields 14 and 15 of stat)
+
+
+class CpuSampler(threading.Thread):
+    """
+    CPU seconds per wall second of each process of a launch, over the middle of its run.
+
+    Waits for the simulator's :data:`SCHEDULE_LINE`, then ``lead`` wall s (the start-up is not
+    measured), reads every launched process's CPU time from ``/proc/<pid>/stat``, again after
+    ``window`` wall s, and keeps the difference over the wall time between the readings
+    (1.0 = one core busy). Named by the launch's process label (``sim_node``, ``gait_node``,
+    ``mfanftsmc_node``, ``recorder``; several processes of one label are summed).
+    """
+
+    def __init__(self, proc: 'Proc', mode: str, *, lead: float, window: float):
+        super().__init__(daemon=True)
+        self.proc, self.mode, self.lead, self.window = proc, mode, lead, window
+        self.cpu: Dict[str, float] = {}
+        self.error: Optional[str] = None
+
+    def _pids(self) -> Dict[int, str]:
+        return {int(m.group(2)): m.group(1) for ln in list(self.proc.lines)
+                for m in [_STARTED_AS.search(ln)] if m}
+
+    def run(self) -> None:
+        line = SCHEDULE_LINE[self.mode]
+        while not any(line in ln for ln in list(self.proc.lines)):
+            if self.proc.popen.poll() is not None:
+                self.error = f'the run ended before "{line}"'
+                return
+            time.sleep(0.05)
+        time.sleep(self.lead)
+        tick = os.sysconf('SC_CLK_TCK')
+        pids = self._pids()
+        first = {pid: cpu_ticks(pid) for pid in pids}
+        t0 = time.monotonic()
+        time.sleep(self.window)
+        last = {pid: cpu_ticks(pid) for pid in pids}
+        wall = time.monotonic() - t0
+        for pid, name in pids.items():
+            if first[pid] is None or last[pid] is None:
+                self.error = f'{name} (pid {pid}) ended inside the window'
+                continue
+            self.cpu[name] = self.cpu.get(name, 0.0) + (last[pid] - first[pid]) / tick / wall
+
+
 def run_case(case: str, ns, domain: int, label: str, log_dir: Optional[Path]) -> dict:
     """One launch of ``case`` to its end (or hang); its figures and the raw facts."""
     mode, layout, record = CASES[case]
@@ -304,7 +368,14 @@ def run_case(case: str, ns, domain: int, label: str, log_dir: Optional[Path]) ->
     wall0 = time.monotonic()
     try:
         launch = Proc(argv, env)
+        sampler = CpuSampler(launch, mode, lead=1.0, window=max(ns.duration - 3.0, 1.0))
+        sampler.start()
         code = launch.wait(ns.timeout)
+        sampler.join(timeout=5.0)
+        result['cpu'] = dict(sampler.cpu)
+        result['cpu_graph'] = sum(v for k, v in sampler.cpu.items() if k != 'recorder')
+        if sampler.error:
+            result['cpu_error'] = sampler.error
         result['hang'] = code is None
         if code is None:
             children = launched_pids(launch.lines)
@@ -429,6 +500,9 @@ def progress_line(r: dict) -> str:
     rec = r.get('recorder')
     if rec:
         parts.append(f'recorded {rec.get("messages")}, lost {rec.get("lost")}')
+    if r.get('cpu'):
+        parts.append('CPU (cores) ' + ', '.join(f'{k} {v:.2f}' for k, v in r['cpu'].items())
+                     + f'; graph {r["cpu_graph"]:.2f}')
     if r.get('missing_at_start'):
         parts.append(f'per-step messages missing (fewer than steps): '
                      f'{sum(r["missing_at_start"].values())} on '
@@ -502,6 +576,10 @@ def summarize(results: List[dict]) -> dict:
                                                           for x in brats])
         s['line_counts'] = {k: [(r.get('line_counts') or {}).get(k) for r in runs]
                             for k in LINE_COUNTS}
+        names = sorted({k for r in runs for k in (r.get('cpu') or {})})
+        s['cpu'] = {k: _median([(r.get('cpu') or {}).get(k) for r in runs]) for k in names}
+        s['cpu_graph'] = _median([r.get('cpu_graph') for r in runs if r.get('cpu')])
+        s['cpu_graph_all'] = [r.get('cpu_graph') for r in runs]
         summary[case] = s
     return summary
 
@@ -553,6 +631,19 @@ def markdown_table(summary: dict, ns, uptimes: Dict[str, str]) -> str:
             str(s['hangs']),
         ]
         out.append('| ' + ' | '.join(cells) + ' |')
+    out += ['', 'CPU seconds per wall second of each process (1.00 = one core), from '
+            '`/proc/<pid>/stat` over the middle of each run (from 1 s after the start of the '
+            'schedule to 2 s before the end); medians over the runs; "graph" = simulator + gait '
+            'node + controllers (the recorder apart):', '',
+            '| case | sim_node | gait_node | controllers | graph (per run) | recorder |',
+            '| --- | --- | --- | --- | --- | --- |']
+    for case, s in summary.items():
+        cpu = s.get('cpu') or {}
+        out.append(f'| `{case}` | {_fmt(cpu.get("sim_node"), ".2f")} | '
+                   f'{_fmt(cpu.get("gait_node"), ".2f")} | '
+                   f'{_fmt(cpu.get("mfanftsmc_node"), ".2f")} | '
+                   f'{_fmt(s.get("cpu_graph"), ".2f")} ({_list(s.get("cpu_graph_all", []), ".2f")})'
+                   f' | {_fmt(cpu.get("recorder"), ".2f")} |')
     out += ['', 'Per run (in round order):', '',
             '| case | sim exit codes | late cmds | jitter max (us) | report samples | '
             'report max ankle error (mm) | every-step states used | every-step max ankle '
