@@ -684,6 +684,10 @@ class _Realtime:
         self._stop = threading.Event()
         self._arming = False
         self._armed_since: Optional[float] = None
+        #: a second's counters waiting for the executor thread (:meth:`_report_status`)
+        self._status_pending = None
+        #: the last /sim/status is the verdict's: no second's counters after it
+        self._status_lock = threading.Lock()
 
     def start(self, plant) -> None:
         self._plant = plant
@@ -730,6 +734,7 @@ class _Realtime:
 
     def watchdog(self) -> None:
         if not self._arming:
+            self._report_status()
             return
         self.take_commands(time.perf_counter())  # the answers to state 0 (no thread yet)
         if self.stepper.armed():
@@ -801,7 +806,24 @@ class _Realtime:
         log_outcome(self.log, not slow, figures.text(slow))
 
     def _status_due(self) -> None:
-        steps, off = self.stepper.window()
+        """
+        Hand the counters of the last second to the executor thread (the stepping thread).
+
+        Building and publishing the DiagnosticArray (a Python message) took about a
+        millisecond, long enough to start the next step late; the watchdog timer publishes it.
+        """
+        self._status_pending = (self.stepper.window(), self.stepper.status_values(),
+                                self.stepper.safe_torque_off())
+
+    def _report_status(self) -> None:
+        """Warn about an overload and publish /sim/status for a pending second (executor)."""
+        with self._status_lock:
+            pending, self._status_pending = self._status_pending, None
+            if pending is not None and not self.stepper.finished:
+                self._report(*pending)
+
+    def _report(self, window, values, any_off) -> None:
+        (steps, off) = window
         limit = self.node.max_safe_torque_off
         if steps and off / steps > limit:
             worst = sorted(self.stepper.expected,
@@ -809,14 +831,15 @@ class _Realtime:
             self.node.warn('overload', f'realtime overload: safe torque off on {off} of the '
                                        f'last {steps} steps ({off / steps:.1%} > {limit:.1%}); '
                                        f'most so far: {", ".join(worst)}')
-        self._publish_status()
+        self._publish_status(values=values, any_off=any_off)
 
-    def _publish_status(self, verdict=None) -> None:
-        values = self.stepper.status_values()
+    def _publish_status(self, verdict=None, values=None, any_off=None) -> None:
+        values = self.stepper.status_values() if values is None else values
+        any_off = self.stepper.safe_torque_off() if any_off is None else any_off
         if verdict is not None:
             level = DiagnosticStatus.OK if verdict.ok else DiagnosticStatus.ERROR
             message = verdict.text()
-        elif self.stepper.safe_torque_off():
+        elif any_off:
             level, message = DiagnosticStatus.WARN, 'safe torque off on some joints'
         else:
             level, message = DiagnosticStatus.OK, 'realtime loop counters'
@@ -824,7 +847,9 @@ class _Realtime:
 
     def on_finish(self) -> int:
         verdict = self.stepper.verdict(self.node.max_safe_torque_off)
-        self._publish_status(verdict)
+        with self._status_lock:
+            self._status_pending = None
+            self._publish_status(verdict)
         log_outcome(self.log, verdict.ok, verdict.text(), failure='error')
         self._write_stats()
         return 0 if verdict.ok else EXIT_NOT_UNDER_CONTROL
