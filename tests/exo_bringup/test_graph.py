@@ -47,12 +47,13 @@ def _arrays(states):
 KEEP_ALL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def _run_lockstep(domain, duration, switch_at=None, layout='composed', controller='mfanftsmc'):
+def _run_lockstep(domain, duration, switch_at=None, layout='composed', controller='mfanftsmc',
+                  extra=()):
     """Run the lockstep graph to its end; return the raw /joint_states bytes observed."""
     obs = Observer(domain)
     obs.record(contract.JOINT_STATES_TOPIC, JointState, KEEP_ALL, raw=True)
     args = [f'duration:={duration}', f'layout:={layout}', f'controller:={controller}',
-            'wait_for:=test_observer']
+            'wait_for:=test_observer', *extra]
     if switch_at is not None:
         args.append(f'switch_at:={switch_at}')
     graph = launch(*args)
@@ -79,6 +80,23 @@ def test_lockstep_paper_scenario_equals_in_process_experiment(ros_domain_id, tmp
     graph_states = _states(raw)
     assert [_stamp(s) for s in graph_states] == [k * 1_000_000 for k in range(8000)]
     ref_states = experiment_states(tmp_path, 8.0, 4.0)
+    for got, want in zip(_arrays(graph_states), _arrays(ref_states)):
+        npt.assert_array_equal(got, want)
+
+
+@pytest.mark.slow
+def test_lockstep_unstable_law_equals_in_process_experiment(ros_domain_id, tmp_path):
+    """
+    Table 3's mfc on rehab's drives is unstable: by 1.5 s the right ankle moves at 2.4x its
+    documented speed. Those are real states of the plant; the controllers' gate must take them
+    (a state it refuses is answered by no node, and the lockstep graph stalled on one).
+    """
+    from exo_description.scenario import table3_gains_path
+    gains = table3_gains_path()
+    raw = _run_lockstep(ros_domain_id, 1.5, controller='mfc', extra=[f'gains_file:={gains}'])
+    ref_states = experiment_states(tmp_path, 1.5, None, controller='mfc', gains=gains)
+    graph_states = _states(raw)
+    assert len(graph_states) == len(ref_states) == 1500
     for got, want in zip(_arrays(graph_states), _arrays(ref_states)):
         npt.assert_array_equal(got, want)
 

@@ -16,7 +16,7 @@ def launch(*args, name='launch'):
                    new_session=True)
 
 
-def experiment_states(tmp_path, duration, switch_at=None, controller='mfanftsmc'):
+def experiment_states(tmp_path, duration, switch_at=None, controller='mfanftsmc', gains=None):
     """The /joint_states (JointState messages) of the in-process experiment's bag in tmp_path."""
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
@@ -26,6 +26,7 @@ def experiment_states(tmp_path, duration, switch_at=None, controller='mfanftsmc'
     args = ['--controller', controller, '--duration', str(duration), '--out', str(tmp_path),
             '--quiet', '--overwrite']
     args += ['--switch-at', str(switch_at)] if switch_at is not None else ['--no-switch']
+    args += ['--gains', str(gains)] if gains is not None else []
     assert experiment.main(args) == 0
     with open_bag(tmp_path / 'run.mcap') as bag:
         return [deserialize_message(m.data, JointState)

@@ -466,7 +466,10 @@ def _bootstrap_parameters(args, overrides):
                               what='the executor thread')
         boot.declare_parameter('state_margin', 0.1, ParameterDescriptor(
             description='rad beyond the joint range (URDF hard stops) a measured q is refused'))
-        boot.declare_parameter('state_speed_factor', 2.0, ParameterDescriptor(
+        # 4: the plant reaches 2.6x the documented ankle speed under Table 3's unstable gains on
+        # rehab's drives (a real state: refused, it stalled the lockstep graph); a forged 500
+        # rad/s is still refused
+        boot.declare_parameter('state_speed_factor', 4.0, ParameterDescriptor(
             description='a measured speed beyond this multiple of the documented joint speed '
                         'limit is refused'))
         boot.declare_parameter('max_state_skip', 0.05, ParameterDescriptor(
