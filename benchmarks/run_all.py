@@ -90,9 +90,26 @@ def summary_table(graph: dict, rt: dict, machine: dict) -> str:
                    f'({", ".join(_fmt(v, ".2f") for v in s.get("cpu_graph_all", []))}; '
                    f'{parts}) | <= {CPU_TARGET:g} |')
         if case == 'realtime_record':
-            out.append(f'| {label}: messages lost (per run) | '
-                       f'{", ".join(str(v) for v in s.get("lost_messages", []))} | 0 |')
+            runs = [r for r in rt.get('runs', []) if r.get('case') == case]
+            step = [_lost(r, per_step=True) for r in runs]
+            other = [_lost(r, per_step=False) for r in runs]
+            out.append(f'| {label}: messages lost on /joint_states and the commands (per run) | '
+                       f'{", ".join(str(v) for v in step)} | 0 |')
+            out.append(f'| {label}: on other topics (per run; several publishers on one topic '
+                       'are told apart by sequence numbers only, see the recorder) | '
+                       f'{", ".join(str(v) for v in other)} | |')
     return '\n'.join(out) + '\n'
+
+
+def _lost(run: dict, *, per_step: bool) -> object:
+    """Messages the recorder counted lost on the 1 kHz state and command topics, or elsewhere."""
+    by_topic = (run.get('recorder') or {}).get('lost_by_topic')
+    if by_topic is None:
+        return '–'
+
+    def hot(topic: str) -> bool:
+        return topic == '/joint_states' or topic.endswith('/effort_command')
+    return sum(v for k, v in by_topic.items() if isinstance(v, int) and hot(k) == per_step)
 
 
 def _parser() -> argparse.ArgumentParser:
