@@ -14,8 +14,25 @@ COLCON_CURRENT_PREFIX="$_exo_root/ros2_ws/install" . "$_exo_root/ros2_ws/install
 # The ROS packages from PyPI live in the venv's share/: make the ament index see them too.
 case ":${AMENT_PREFIX_PATH:-}:" in *":$_exo_root/.venv:"*) ;; *)
   export AMENT_PREFIX_PATH="${AMENT_PREFIX_PATH:+$AMENT_PREFIX_PATH:}$_exo_root/.venv" ;; esac
-# DDS stays on this machine: localhost-only discovery (Jazzy), the legacy switch unset.
-export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+# DDS stays on this machine: localhost-only discovery (Jazzy), the legacy switch unset, and
+# the project's Fast DDS profile, which binds every DDS socket that listens to 127.0.0.1
+# (docs/security.md). EXO_DDS_SCOPE=subnet, set before sourcing this file, widens both on
+# purpose (a graph across machines): discovery over the subnet, Fast DDS's own transports.
+_exo_profile="$_exo_root/ros2_ws/install/exo_graph/share/exo_graph/config/fastdds_loopback.xml"
+case "${EXO_DDS_SCOPE:-loopback}" in
+  loopback)
+    export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+    export FASTRTPS_DEFAULT_PROFILES_FILE="$_exo_profile" ;;
+  subnet)
+    export ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
+    [ "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" = "$_exo_profile" ] && unset FASTRTPS_DEFAULT_PROFILES_FILE ;;
+  *)
+    echo "env.sh: EXO_DDS_SCOPE=$EXO_DDS_SCOPE: expected loopback (the default) or subnet" >&2
+    unset _exo_root _exo_profile
+    [ -n "$_exo_nounset" ] && set -u
+    return 2 2>/dev/null || exit 2 ;;
+esac
+unset _exo_profile
 unset ROS_LOCALHOST_ONLY
 unset ROS_STATIC_PEERS
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"

@@ -38,18 +38,41 @@ def cli_node(node_name=None):
 
     """
     import rclpy
+    from ros2_lite.verb import UsageError
+    dds = _project_dds()
+    error = dds.profile_error() if dds is not None else None
+    if error:
+        raise UsageError(error)
     context = rclpy.context.Context()
     rclpy.init(args=['ros2'], context=context)
     node = None
     try:
         node = rclpy.create_node(node_name or f'_ros2cli_{os.getpid()}', context=context,
                                  start_parameter_services=False)
+        error = dds.exposure_error(context.get_domain_id()) if dds is not None else None
+        if error:
+            raise UsageError(error)
         yield node
     finally:
         if node is not None:
             node.destroy_node()
         if context.ok():
             rclpy.shutdown(context=context)
+
+
+def _project_dds():
+    """
+    Return the workspace's DDS checks (``exo_graph.dds``), or None outside the workspace.
+
+    With the workspace sourced, the CLI checks the project's Fast DDS profile like every
+    process of the graph: a profile Fast DDS cannot use would make it listen on every
+    interface.
+    """
+    try:
+        from exo_graph import dds
+    except ImportError:
+        return None
+    return dds
 
 
 def spin_for(node, seconds: float) -> None:

@@ -40,6 +40,7 @@ from exo_bag.interfaces import message_class
 from exo_bag.qos_yaml import qos_from_yaml
 from exo_bag.reader import open_bag
 from exo_graph.contract import CLOCK_TOPIC
+from exo_graph.runtime import check_exposure, DdsProfileError, init_rclpy
 from exo_graph.throttle import Throttle
 
 #: Publisher queue depth used for playback (recorded offers carry no usable depth).
@@ -382,9 +383,18 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None, prog: str 
     stop.install()
     node = None
     try:
-        rclpy.init(args=[prog] + list(args or []), signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            init_rclpy(args=[prog] + list(args or []),
+                       signal_handler_options=SignalHandlerOptions.NO)
+        except DdsProfileError as err:
+            reader.close()
+            return usage(str(err))
         started = time.monotonic()  # the player's participant exists: discovery has begun
         node = rclpy.create_node('player')
+        try:
+            check_exposure(node)
+        except DdsProfileError as err:
+            return usage(str(err))
         try:
             playback = Playback(node, reader, topics=ns.topics, remaps=remaps,
                                 clock_hz=ns.clock)

@@ -69,6 +69,7 @@ from exo_bag.qos_yaml import qos_profiles_yaml
 from exo_bag.records import COMPRESSIONS
 from exo_bag.writer import BagWriter, check_output
 from exo_graph.codecs import decode_clock
+from exo_graph.runtime import check_exposure, DdsProfileError, init_rclpy
 from exo_graph.throttle import Throttle
 
 #: Subscription template: deep keep-last queue; reliability/durability adapted to the offers.
@@ -175,6 +176,7 @@ class Recorder(Node):
 
     def __init__(self, *, parameter_overrides=None):
         super().__init__('recorder', parameter_overrides=parameter_overrides or [])
+        check_exposure(self)  # before the bag exists: DdsProfileError, exit 2
         self.declare_parameter('output', '')
         self.declare_parameter('topics', Parameter.Type.STRING_ARRAY)
         self.declare_parameter('compression', 'zstd')
@@ -580,11 +582,15 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None,
     stop.install()
     node = None
     try:
-        rclpy.init(args=[prog] + list(args or []),
-                   signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            init_rclpy(args=[prog] + list(args or []),
+                       signal_handler_options=SignalHandlerOptions.NO)
+        except DdsProfileError as err:
+            print(f'{prog}: {err}', file=sys.stderr)
+            return 2
         try:
             node = Recorder(parameter_overrides=overrides)
-        except (BagError, ValueError) as err:
+        except (BagError, ValueError, DdsProfileError) as err:
             print(f'{prog}: {err}', file=sys.stderr)
             return 2
         executor = SingleThreadedExecutor()

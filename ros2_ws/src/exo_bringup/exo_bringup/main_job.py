@@ -251,6 +251,12 @@ class _Observer:
         latest = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                             reliability=ReliabilityPolicy.BEST_EFFORT)
         self.node = rclpy.create_node(name, start_parameter_services=False)
+        from exo_graph.runtime import check_exposure
+        try:
+            check_exposure(self.node)
+        except Exception:
+            self.node.destroy_node()
+            raise
         self.rows = {j: [] for j in ACTUATED_JOINTS}
         self.now = 0.0
         self._states = []
@@ -418,6 +424,12 @@ def main(args=None) -> int:
         print(f'main_job: error: {"--gains" if ns.gains else "--scenario"}: {exc}',
               file=sys.stderr)
         return 2
+    from exo_graph import dds
+    from exo_graph.runtime import DdsProfileError, init_rclpy
+    error = dds.profile_error()
+    if error:
+        print(f'main_job: error: {error}', file=sys.stderr)
+        return 2
     stamp = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
     out = Path(ns.out or os.path.join('runs', f'main_{stamp}'))
     if out.exists() and any(out.iterdir()):
@@ -438,7 +450,11 @@ def main(args=None) -> int:
                          gains=gains_path if ns.gains else None)
     log_path = out / 'launch.log'
     print(f'main_job: {" ".join(cmd)}  (log: {log_path})', file=sys.stderr)
-    rclpy.init()
+    try:
+        init_rclpy()
+    except DdsProfileError as exc:
+        print(f'main_job: error: {exc}', file=sys.stderr)
+        return 2
     try:
         result = run_graph(cmd, duration=ns.duration, intention_at=ns.intention_at,
                            log_path=log_path, collect=not ns.record,
@@ -446,6 +462,9 @@ def main(args=None) -> int:
     except KeyboardInterrupt:
         print('main_job: interrupted', file=sys.stderr)
         return 130
+    except DdsProfileError as exc:
+        print(f'main_job: error: {exc}', file=sys.stderr)
+        return 2
     finally:
         rclpy.try_shutdown()
     code, wall, rows = result.code, result.wall_s, result.rows

@@ -705,12 +705,15 @@ def run(ns, ros_args: Sequence[str]) -> int:
     node = None
     outcome: Optional[Outcome] = None
     try:
-        rclpy.init(args=[PROG], signal_handler_options=SignalHandlerOptions.NO)
+        from exo_graph.runtime import init_rclpy
+        init_rclpy(args=[PROG], signal_handler_options=SignalHandlerOptions.NO)
         controllers = ControllerProcess(cmd)
         from exo_bringup.replay_node import ReplayNode
         node = ReplayNode(recording, controllers, tolerance=ns.tolerance,
                           timeout_s=ns.timeout, startup_timeout_s=ns.startup_timeout,
                           progress_s=ns.progress)
+        from exo_graph.runtime import check_exposure
+        check_exposure(node)
         node.stopping = lambda: stop.requested
         executor = make_executor()
         executor.add_node(node)
@@ -743,10 +746,11 @@ def run(ns, ros_args: Sequence[str]) -> int:
 def main(args: Optional[Sequence[str]] = None) -> int:
     """Entry point ``replay``."""
     argv = list(sys.argv[1:] if args is None else args)
+    from exo_graph.runtime import DdsProfileError
     try:
         ns, ros_args = parse_args(argv)
         return run(ns, ros_args)
-    except ReplayError as err:
+    except (ReplayError, DdsProfileError) as err:
         print(f'{PROG}: {err}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # before the stop handler was installed

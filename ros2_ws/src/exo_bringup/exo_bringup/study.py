@@ -965,12 +965,19 @@ def _attempt(payload: Mapping, say, stopper: _Stopper, attempt: int) -> dict:
     log_path = run_dir / 'launch.log'
     cmd = list(payload['cmd'])
     wall0 = time.monotonic()
-    rclpy.init(domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+    from exo_graph.runtime import DdsProfileError, init_rclpy
+    try:
+        init_rclpy(domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+    except DdsProfileError as exc:
+        raise _RunFailed(f'{head}: {exc}') from None
     try:
         used_domain = rclpy.get_default_context().get_domain_id()
-        result = run_graph(cmd, duration=duration, intention_at=intention_at,
-                           log_path=log_path, observer=OBSERVER, collect=False,
-                           recorder=RECORDER_NODE, say=say)
+        try:
+            result = run_graph(cmd, duration=duration, intention_at=intention_at,
+                               log_path=log_path, observer=OBSERVER, collect=False,
+                               recorder=RECORDER_NODE, say=say)
+        except DdsProfileError as exc:
+            raise _RunFailed(f'{head}: {exc}') from None
     finally:
         rclpy.try_shutdown()
     if stopper.stopping:
@@ -1081,6 +1088,10 @@ def _number(value: Optional[float], default: float, name: str) -> float:
 
 
 def _check_args(ns) -> None:
+    from exo_graph import dds
+    error = dds.profile_error()
+    if error:  # every run's graph and observer would refuse it
+        raise StudyError(error)
     ns.duration = _number(ns.duration, QUICK_DURATION if ns.quick else 8.0, 'duration')
     ns.intention_at = _number(ns.intention_at, QUICK_INTENTION if ns.quick else 4.0,
                               'intention-at')

@@ -289,11 +289,17 @@ def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
     stop = _STOP
     previous = {sig: signal.signal(sig, _on_stop_signal)
                 for sig in (signal.SIGINT, signal.SIGTERM)}
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        init_rclpy(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except DdsProfileError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
     try:
         try:
             nodes = build(args, exit_)
-        except ValueError as exc:
+            if nodes:
+                check_exposure(nodes[0])
+        except (ValueError, DdsProfileError) as exc:
             print(f'error: {exc}', file=sys.stderr)
             code = 2
             return code
@@ -327,6 +333,52 @@ def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return code
+
+
+class DdsProfileError(Exception):
+    """The project's Fast DDS profile cannot be used (one line; exit code 2)."""
+
+
+def init_rclpy(**kwargs):
+    """
+    ``rclpy.init(**kwargs)`` once the project's DDS profile has been checked.
+
+    The profile in ``FASTRTPS_DEFAULT_PROFILES_FILE`` must be readable and keep DDS on loopback
+    (:func:`exo_graph.dds.profile_error`): Fast DDS would otherwise fall back to its defaults,
+    every interface, and only log it. Once the process has its first node (the DDS participant
+    exists then), :func:`check_exposure` checks what the participant listens on.
+
+    Parameters
+    ----------
+    **kwargs
+        Passed to ``rclpy.init`` (``args``, ``context``, ``domain_id``,
+        ``signal_handler_options``).
+
+    Raises
+    ------
+    DdsProfileError
+        One line naming the profile and what is wrong.
+
+    """
+    import rclpy
+    from exo_graph import dds
+    error = dds.profile_error()
+    if error:
+        raise DdsProfileError(error)
+    rclpy.init(**kwargs)
+
+
+def check_exposure(node) -> None:
+    """
+    Raise :class:`DdsProfileError` if ``node``'s DDS participant listens beyond loopback.
+
+    Call it once the process has its first node (rclpy creates the participant then), with the
+    project's profile in effect (:func:`exo_graph.dds.exposure_error`).
+    """
+    from exo_graph import dds
+    error = dds.exposure_error(node.context.get_domain_id())
+    if error:
+        raise DdsProfileError(error)
 
 
 def all_acknowledged(publishers, timeout_s: float) -> bool:
