@@ -15,6 +15,7 @@ import argparse
 import re
 import sys
 
+from ros2_lite.stdio import stdout_closed
 from ros2_lite.verb import load_entry_points
 from ros2_lite.verb import RuntimeFailure
 from ros2_lite.verb import UsageError
@@ -122,7 +123,11 @@ def main(args=None) -> int:
         print(f'{prog}: error: this verb is not available: {exc}', file=sys.stderr)
         return 1
     try:
-        return int(verb.main(parser=parsed._verb_parser, args=parsed) or 0)
+        code = int(verb.main(parser=parsed._verb_parser, args=parsed) or 0)
+        sys.stdout.flush()  # a reader that went away shows here, not at the interpreter's exit
+        return code
+    except BrokenPipeError:
+        return stdout_closed()
     except UsageError as exc:
         print(f'{prog}: error: {exc}', file=sys.stderr)
         return 2

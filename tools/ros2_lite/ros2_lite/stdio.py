@@ -11,6 +11,28 @@ import contextlib
 import os
 import sys
 
+#: Exit status of a command whose standard output was closed (128 + SIGPIPE, as a shell reports
+#: a command that SIGPIPE ended).
+EXIT_STDOUT_CLOSED = 141
+
+
+def stdout_closed() -> int:
+    """
+    End quietly after the reader of standard output went away (``ros2 topic list | head``).
+
+    Points file descriptor 1 at ``/dev/null``, so that the interpreter's last flush of
+    ``sys.stdout`` finds a file to write to instead of printing ``Exception ignored ...
+    BrokenPipeError``; returns :data:`EXIT_STDOUT_CLOSED`.
+    """
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    finally:
+        os.close(devnull)
+    return EXIT_STDOUT_CLOSED
+
 
 @contextlib.contextmanager
 def data_stdout():

@@ -40,7 +40,8 @@ from exo_bag.interfaces import message_class
 from exo_bag.qos_yaml import qos_from_yaml
 from exo_bag.reader import open_bag
 from exo_graph.contract import CLOCK_TOPIC
-from exo_graph.runtime import check_exposure, DdsProfileError, init_rclpy
+from exo_graph.runtime import (check_exposure, DdsProfileError, init_rclpy,
+                               quiet_when_stdout_closed)
 from exo_graph.throttle import Throttle
 
 #: Publisher queue depth used for playback (recorded offers carry no usable depth).
@@ -431,6 +432,7 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None, prog: str 
         rclpy.try_shutdown()
 
 
+@quiet_when_stdout_closed
 def main(args: Optional[Sequence[str]] = None) -> int:
     """Entry point ``player`` (also ``python -m exo_bag.player BAG [options]``)."""
     from rclpy.utilities import remove_ros_args

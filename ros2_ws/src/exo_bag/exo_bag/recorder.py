@@ -69,7 +69,8 @@ from exo_bag.qos_yaml import qos_profiles_yaml
 from exo_bag.records import COMPRESSIONS
 from exo_bag.writer import BagWriter, check_output
 from exo_graph.codecs import decode_clock
-from exo_graph.runtime import check_exposure, DdsProfileError, init_rclpy
+from exo_graph.runtime import (check_exposure, DdsProfileError, init_rclpy,
+                               quiet_when_stdout_closed)
 from exo_graph.throttle import Throttle
 
 #: Subscription template: deep keep-last queue; reliability/durability adapted to the offers.
@@ -621,6 +622,7 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None,
     return node.exit_code if node is not None else 0
 
 
+@quiet_when_stdout_closed
 def main(args: Optional[Sequence[str]] = None) -> int:
     """Entry point ``recorder``: parse the options (ROS args pass through) and record."""
     from rclpy.utilities import remove_ros_args

@@ -40,6 +40,8 @@ import sys
 import time
 from typing import Callable, Dict, List, Optional, Sequence
 
+from exo_graph.runtime import quiet_when_stdout_closed
+
 OBSERVER = 'main_job'
 #: Node name of the launch's recorder (``record:=true``).
 RECORDER_NODE = 'recorder'
@@ -403,6 +405,7 @@ def switch_time_from_log(log_path: os.PathLike) -> Optional[float]:
     return switch
 
 
+@quiet_when_stdout_closed
 def main(args=None) -> int:
     """Entry point of ``main_job``."""
     ns = _parser().parse_args(args)

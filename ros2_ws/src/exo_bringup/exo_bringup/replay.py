@@ -64,6 +64,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from exo_description.model import ACTUATED_JOINTS
 from exo_graph.contract import STEP_NS
+from exo_graph.runtime import quiet_when_stdout_closed
 
 PROG = 'replay'
 #: Reference chunks are published this far ahead of the replayed stamp (the gait node's
@@ -743,6 +744,7 @@ def run(ns, ros_args: Sequence[str]) -> int:
     return outcome.code
 
 
+@quiet_when_stdout_closed
 def main(args: Optional[Sequence[str]] = None) -> int:
     """Entry point ``replay``."""
     argv = list(sys.argv[1:] if args is None else args)

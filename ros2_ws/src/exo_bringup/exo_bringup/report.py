@@ -50,6 +50,7 @@ from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, controller_state_topic,
                                 CONTROLLER_STATE_TYPE, effort_command_topic, EFFORT_COMMAND_TYPE,
                                 JOINT_STATES_TOPIC, JOINT_STATES_TYPE, MODE_TOPIC, MODE_TYPE,
                                 MODES)
+from exo_graph.runtime import quiet_when_stdout_closed
 
 __all__ = ['ReportError', 'Run', 'main', 'parse_bag_arg', 'default_label', 'parse_zoom',
            'pair_stamps', 'stamps_from_log', 'align', 'switch_from_modes', 'ratio',
@@ -1070,6 +1071,7 @@ def _run(ns) -> int:
     return 0
 
 
+@quiet_when_stdout_closed
 def main(args=None) -> int:
     """Entry point of ``report``; returns the exit code."""
     parser = _parser()

@@ -77,6 +77,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 from exo_bringup.main_job import (launch_command, recorded_topics, RECORDER_NODE, run_graph,
                                   switch_time_from_log)
 from exo_graph.contract import JOINT_STATES_TOPIC
+from exo_graph.runtime import quiet_when_stdout_closed
 
 __all__ = ['StudyError', 'RunSpec', 'plan_runs', 'robustness_group', 'assign_domains',
            'default_domain_base', 'parse_controllers', 'parse_scenarios', 'parse_gain_sets',
@@ -1435,6 +1436,7 @@ def _run(ns, args) -> int:
     return 0
 
 
+@quiet_when_stdout_closed
 def main(args=None) -> int:
     """Entry point of ``study``; returns the exit code."""
     try:

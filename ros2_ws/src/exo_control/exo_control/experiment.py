@@ -29,6 +29,7 @@ import numpy as np
 
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
 from exo_graph.contract import STEP_NS
+from exo_graph.runtime import quiet_when_stdout_closed
 
 DEFAULT_DURATION = 8.0
 DEFAULT_SWITCH_AT = 4.0
@@ -308,6 +309,7 @@ def _prepare_out(out: str, overwrite: bool, want_bag: bool) -> Path:
     return path
 
 
+@quiet_when_stdout_closed
 def main(args=None) -> int:
     """Entry point of ``experiment``."""
     parser = _parser()

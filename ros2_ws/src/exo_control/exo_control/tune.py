@@ -61,6 +61,8 @@ import sys
 import time
 from typing import Dict, List, Mapping, Optional
 
+from exo_graph.runtime import quiet_when_stdout_closed
+
 JOURNAL = 'journal.log'
 BEST = 'best.yaml'
 TRIALS_CSV = 'trials.csv'
@@ -643,6 +645,7 @@ def _plot(path: Path, trials, name: str) -> None:
     plt.close(fig)
 
 
+@quiet_when_stdout_closed
 def main(args=None) -> int:
     """Entry point of ``tune``."""
     ns = _parser().parse_args(args)

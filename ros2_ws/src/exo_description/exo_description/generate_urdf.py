@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from typing import List, Optional, Sequence, Tuple
 
@@ -465,7 +466,14 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         print(f'generate_urdf: error: {exc}', file=sys.stderr)
         return 1
     if ns.out is None:
-        sys.stdout.write(text)
+        try:
+            sys.stdout.write(text)
+            sys.stdout.flush()
+        except BrokenPipeError:  # `generate_urdf | head`: the reader went away, end quietly
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+            return 141
         return 0
     try:
         with open(ns.out, 'w', encoding='utf-8') as stream:

@@ -129,6 +129,38 @@ def log_outcome(logger, ok: bool, text: str, *, failure: str = 'warning') -> Non
         logger.warning(text)
 
 
+#: Exit status of a command whose standard output was closed (128 + SIGPIPE).
+EXIT_STDOUT_CLOSED = 141
+
+
+def quiet_when_stdout_closed(main: Callable) -> Callable:
+    """
+    Wrap a console script's ``main`` so that it ends quietly when its stdout is closed.
+
+    ``experiment ... | head -3``: the reader goes away, the next write raises
+    ``BrokenPipeError``. The wrapped ``main`` then points file descriptor 1 at ``/dev/null``
+    (so that the interpreter's last flush does not print ``Exception ignored ...``) and returns
+    :data:`EXIT_STDOUT_CLOSED`; nothing else changes (a node's logs go to stderr).
+    """
+    import functools
+
+    @functools.wraps(main)
+    def wrapped(*args, **kwargs):
+        try:
+            code = main(*args, **kwargs)
+            sys.stdout.flush()
+            return code
+        except BrokenPipeError:
+            import os
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            try:
+                os.dup2(devnull, sys.stdout.fileno())
+            finally:
+                os.close(devnull)
+            return EXIT_STDOUT_CLOSED
+    return wrapped
+
+
 def _ros_args(argv: Sequence[str]) -> List[List[str]]:
     """Return the ``--ros-args ... [--]`` sections of ``argv``."""
     sections, current = [], None
@@ -216,7 +248,7 @@ def run_entry(target: str, args: Optional[Sequence[str]] = None) -> int:
     main = getattr(importlib.import_module(module), function)
     if _STOP.is_set():
         return 0
-    return main(args)
+    return quiet_when_stdout_closed(main)(args)
 
 
 class ProcessExit:

@@ -13,6 +13,8 @@ import socket
 import sys
 import time
 
+from ros2_lite.stdio import stdout_closed
+
 LEVELS = ('DEBUG', 'INFO', 'WARNING', 'ERROR')
 
 
@@ -63,10 +65,18 @@ class LaunchLog:
                    debug=debug)
 
     def _write_screen(self, line: str) -> None:
+        if self.screen is None:
+            return
         try:
             self.screen.write(line + '\n')
             self.screen.flush()
-        except (BrokenPipeError, ValueError):
+        except BrokenPipeError:
+            # the screen's reader went away (`ros2 launch ... | head`): the launch goes on with
+            # its log file only, and nothing fails at the interpreter's exit
+            if self.screen is sys.stdout:
+                stdout_closed()
+            self.screen = None
+        except ValueError:
             pass
 
     def _write_file(self, line: str) -> None:
