@@ -102,6 +102,25 @@ def test_domain_ports_follow_the_rtps_port_mapping():
     assert 31652 not in ports and 7000 in ports
 
 
+def test_a_send_socket_on_a_domain_port_by_chance_is_not_an_unapplied_profile():
+    """Domains above 100 have their ports in the ephemeral range, where send sockets land."""
+    ephemeral = range(32768, 61000)
+    base = 7400 + 250 * 179                       # 52150: inside the ephemeral range
+    one = base + 10 + 2 * 5                       # participant 5's discovery port only
+    assert dds.applied_profile_missing(179, {one, 40001}, ephemeral) == []
+    # both unicast ports of one participant: bound on purpose
+    assert dds.applied_profile_missing(179, {one, one + 1, 40001}, ephemeral) == [one, one + 1]
+    # a domain port outside the ephemeral range is never a send socket's
+    assert dds.applied_profile_missing(3, {8160}, ephemeral) == [8160]
+    assert dds.applied_profile_missing(3, {7001}, ephemeral) == [7001]
+    assert dds.applied_profile_missing(3, {8160}, range(1024, 65536)) == []
+
+
+def test_the_ephemeral_range_is_the_kernels():
+    ports = dds.ephemeral_ports()
+    assert 1024 <= ports.start < ports.stop <= 65536
+
+
 def test_exposure_error_names_a_domain_port_bound_beyond_loopback():
     """A participant whose profile Fast DDS refused listens on 0.0.0.0: the check says so."""
     wide = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

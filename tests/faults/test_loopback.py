@@ -120,10 +120,12 @@ def test_the_graph_and_the_recorder_listen_on_loopback_only(ros_domain_id, tmp_p
         per_process = {name: sum(1 for k, n in probed.items() if n == name)
                        for name in processes.values()}
         assert all(count <= 2 for count in per_process.values()), per_process
-        # the domain's RTPS ports are all on loopback
-        ports = dds.domain_ports(ros_domain_id)
+        # the domain's RTPS ports are all on loopback (a send socket's ephemeral port may
+        # equal one of them by chance: dds.applied_profile_missing tells them apart)
         for pid, name in processes.items():
-            assert not [s for s in _wide(pid) if s.port in ports], name
+            wide = {s.port for s in _wide(pid)}
+            assert dds.applied_profile_missing(ros_domain_id, wide, dds.ephemeral_ports()) \
+                == [], name
         assert graph.stop() == 0
     finally:
         graph.kill_group()

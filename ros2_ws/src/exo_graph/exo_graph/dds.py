@@ -197,14 +197,51 @@ def domain_ports(domain_id: int) -> set:
     return ports | set(_DEFAULT_USER_PORTS)
 
 
+def ephemeral_ports() -> range:
+    """Return the kernel's ephemeral port range (``ip_local_port_range``; Linux default)."""
+    try:
+        with open('/proc/sys/net/ipv4/ip_local_port_range', encoding='ascii') as stream:
+            low, high = (int(v) for v in stream.read().split())
+        return range(low, high + 1)
+    except (OSError, ValueError):
+        return range(32768, 61000)
+
+
+def applied_profile_missing(domain_id: int, wide_ports, ephemeral: range) -> List[int]:
+    """
+    Return the ports among ``wide_ports`` that show Fast DDS listening beyond loopback.
+
+    ``wide_ports`` are the ports of a process's sockets bound to an address that is not
+    loopback. Fast DDS's send sockets take ephemeral ports, and for a domain above 100 the
+    domain's ports lie in the ephemeral range, so one of them can land on a domain port by
+    chance. A participant that ignored the profile binds its ports on purpose: a domain port
+    outside the ephemeral range, or both unicast ports (discovery and user) of one participant.
+
+    Returns
+    -------
+    list of int
+        Those ports, in increasing order (empty: nothing shows it).
+
+    """
+    base = _PB + _DG * int(domain_id)
+    wide = set(wide_ports)
+    found = {p for p in wide & domain_ports(domain_id) if p not in ephemeral}
+    for participant in range(_PARTICIPANT_IDS):
+        pair = {base + _D1 + _PG * participant, base + _D3 + _PG * participant}
+        if pair <= wide:
+            found |= pair
+    return sorted(found)
+
+
 def exposure_error(domain_id: int, environ: Optional[Mapping[str, str]] = None,
                    pid='self') -> Optional[str]:
     """
     Check, once the DDS participant exists, that it listens on loopback only.
 
     Only with the project's profile in effect (a loopback profile, :func:`profile_error`
-    passes): a socket on one of the domain's RTPS ports (:func:`domain_ports`) bound to
-    another address means Fast DDS did not apply the profile.
+    passes): sockets on the domain's RTPS ports (:func:`domain_ports`) bound to another
+    address, as :func:`applied_profile_missing` tells them from send sockets, mean Fast DDS
+    did not apply the profile.
 
     Returns
     -------
@@ -216,12 +253,12 @@ def exposure_error(domain_id: int, environ: Optional[Mapping[str, str]] = None,
     path = environ.get(PROFILE_VARIABLE, '')
     if not path or profile_error(environ) is not None:
         return None
-    ports = domain_ports(domain_id)
     try:
-        wide = [s for s in process_sockets(pid)
-                if s.listening and not s.loopback and s.port in ports]
+        sockets = [s for s in process_sockets(pid) if s.listening and not s.loopback]
     except OSError:
         return None  # no /proc (not Linux): nothing to check
+    ports = applied_profile_missing(domain_id, {s.port for s in sockets}, ephemeral_ports())
+    wide = [s for s in sockets if s.port in ports]
     if not wide:
         return None
     return (f'{PROFILE_VARIABLE}={path}: Fast DDS did not apply the DDS profile: this process '
