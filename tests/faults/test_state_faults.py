@@ -50,15 +50,18 @@ def _forged(stamp_ns, knee_q=0.3, knee_qdot=0.0):
 def test_forged_states_are_refused_with_their_reason_and_change_nothing(ros_domain_id,
                                                                          tmp_path):
     obs = Observer(ros_domain_id)
-    obs.record(contract.JOINT_STATES_TOPIC, JointState, KEEP_ALL)
     knee_topic = contract.effort_command_topic('left_knee_fe')
     obs.record(knee_topic, JointState, KEEP_ALL, raw=True)
+    # The forging writer must match the controllers before step 0: a run of 1.5 s can end
+    # before a writer created during it is discovered on a loaded machine. The simulator
+    # waits for the observer's /joint_states subscription, so it is created only then.
+    pub = obs.node.create_publisher(JointState, contract.JOINT_STATES_TOPIC,
+                                    graph_qos.JOINT_STATES_QOS)
     graph = launch(f'duration:={DURATION}', 'controller:=mfc', 'wait_for:=test_observer')
     try:
+        obs.wait_until(lambda: pub.get_subscription_count() >= 1, what='the controllers')
+        obs.record(contract.JOINT_STATES_TOPIC, JointState, KEEP_ALL)
         graph.wait_for_line(r'discovery complete: simulation starts')
-        pub = obs.node.create_publisher(JointState, contract.JOINT_STATES_TOPIC,
-                                        graph_qos.JOINT_STATES_QOS)
-        obs.wait_until(lambda: pub.get_subscription_count() >= 2, what='the controllers')
         obs.wait_until(lambda: len(obs.get(contract.JOINT_STATES_TOPIC)) > 50,
                        what='the run under way')
         now = _stamp(obs.get(contract.JOINT_STATES_TOPIC)[-1])
