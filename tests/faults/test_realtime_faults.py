@@ -29,18 +29,23 @@ def _stamp(msg):
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
+def _realtime_graph(duration):
+    """The simulator (realtime, ``duration`` sim s), the gait node and the mfc controllers."""
+    return [
+        ros2_run('sim', 'exo_sim', 'sim_node', '--ros-args', '-p', 'mode:=realtime',
+                 '-p', f'duration:={duration}'),
+        ros2_run('gait', 'exo_gait', 'gait_node'),
+        ros2_run('controllers', 'exo_control', 'mfanftsmc_node', '--ros-args',
+                 '-p', 'mode:=realtime', '-p', 'controller:=mfc'),
+    ]
+
+
 def test_stopped_controller_is_an_overload_and_the_run_exits_3(ros_domain_id):
     obs = Observer(ros_domain_id)
     knee = contract.effort_command_topic('left_knee_fe')
     obs.record(knee, JointState, LATEST)
     obs.record(contract.JOINT_STATES_TOPIC, JointState, graph_qos.JOINT_STATES_REALTIME_QOS)
-    procs = [
-        ros2_run('sim', 'exo_sim', 'sim_node', '--ros-args', '-p', 'mode:=realtime',
-                 '-p', 'duration:=6.0'),
-        ros2_run('gait', 'exo_gait', 'gait_node'),
-        ros2_run('controllers', 'exo_control', 'mfanftsmc_node', '--ros-args',
-                 '-p', 'mode:=realtime', '-p', 'controller:=mfc'),
-    ]
+    procs = _realtime_graph(6.0)
     sim, gait, ctl = procs
     try:
         sim.wait_for_line(r'the 1 kHz schedule starts')
@@ -82,13 +87,7 @@ def test_a_loop_that_cannot_keep_up_is_named_within_the_first_second(ros_domain_
     overload: the simulator warns then, naming the CPU its stepping thread used per step, long
     before its end-of-run verdict.
     """
-    procs = [
-        ros2_run('sim', 'exo_sim', 'sim_node', '--ros-args', '-p', 'mode:=realtime',
-                 '-p', 'duration:=3.0'),
-        ros2_run('gait', 'exo_gait', 'gait_node'),
-        ros2_run('controllers', 'exo_control', 'mfanftsmc_node', '--ros-args',
-                 '-p', 'mode:=realtime', '-p', 'controller:=mfc'),
-    ]
+    procs = _realtime_graph(3.0)
     sim, gait, ctl = procs
     try:
         started = sim.wait_for_line(r'the 1 kHz schedule starts')
