@@ -9,9 +9,11 @@ from ros2_lite.verb import VerbExtension
 
 
 def test_verbs_are_the_entry_points():
-    assert set(load_entry_points('ros2_lite.verb')) == {'run', 'launch', 'topic', 'node', 'bag'}
-    assert set(load_entry_points('ros2_lite.topic.verb')) == {'list', 'echo', 'pub', 'hz'}
-    assert set(load_entry_points('ros2_lite.node.verb')) == {'list'}
+    assert set(load_entry_points('ros2_lite.verb')) == {'run', 'launch', 'topic', 'node', 'bag',
+                                                         'param', 'interface'}
+    assert set(load_entry_points('ros2_lite.topic.verb')) == {'list', 'echo', 'pub', 'hz',
+                                                               'info'}
+    assert set(load_entry_points('ros2_lite.node.verb')) == {'list', 'info'}
 
 
 def test_help_lists_the_verbs(ros2):
@@ -32,8 +34,8 @@ def test_unknown_verb_names_the_supported_ones(ros2):
 
 
 def test_unknown_topic_verb_names_the_supported_ones(ros2):
-    result = ros2.run('topic', 'info', '/chatter')
-    ros2.assert_one_line_error(result, 'ros2 topic', "'info'", 'echo', 'hz', 'list', 'pub')
+    result = ros2.run('topic', 'bw', '/chatter')
+    ros2.assert_one_line_error(result, 'ros2 topic', "'bw'", 'echo', 'hz', 'info', 'list', 'pub')
 
 
 def test_unsupported_option_names_the_verb(ros2):

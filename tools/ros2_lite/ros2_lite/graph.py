@@ -162,3 +162,117 @@ def wait_for_topic_type(node, topic: str, timeout=None, warn=None):
     if len(types) > 1:
         raise ValueError(f"topic '{topic}' has more than one type: {', '.join(types)}")
     return types[0]
+
+
+# Waiting for a named node or topic: once it is there, its other endpoints (services,
+# subscriptions) may still be arriving; the answer is given when the graph has not changed
+# for this long (bounded by the verb's --spin-time).
+SETTLE_S = 0.5
+# Bound on discovering a named node or topic (the verbs that wait for one answer as soon as
+# it is there): Fast DDS here sometimes needs its next participant announcement (~3 s).
+DEFAULT_WAIT_S = 5.0
+# Bound on one service call (a parameter service of a node that is busy or going away).
+SERVICE_TIMEOUT_S = 10.0
+
+
+def raise_if_shut_down(node) -> None:
+    """
+    Raise KeyboardInterrupt when the CLI's context was shut down while it waited.
+
+    A shutdown (rclpy's signal handling, an external shutdown) ends a wait early: the verb
+    must then stop (exit code 0) instead of reporting what it waited for as missing.
+    """
+    if not node.context.ok():
+        raise KeyboardInterrupt
+
+
+def add_wait_time_argument(parser, what: str, default=DEFAULT_WAIT_S) -> None:
+    """``--spin-time SECONDS`` as a bound: how long to wait for ``what`` to be discovered."""
+    parser.add_argument(
+        '--spin-time', type=float, default=default, metavar='SECONDS',
+        help=f'Wait at most this long for {what} to be discovered; the answer comes as soon '
+             f'as it is there (default: {default})')
+
+
+def absolute_node_name(name: str) -> str:
+    """``'talker'`` -> ``'/talker'`` (node names on the command line may omit the ``/``)."""
+    return name if name.startswith('/') else '/' + name
+
+
+def split_node_name(full_name: str):
+    """``'/ns/talker'`` -> ``('/ns', 'talker')``; ``'/talker'`` -> ``('/', 'talker')``."""
+    namespace, _, name = absolute_node_name(full_name).rpartition('/')
+    return namespace or '/', name
+
+
+def node_full_names(node, include_hidden=True) -> list:
+    """Fully qualified names of the nodes in the graph now (with repeats, unsorted)."""
+    names = []
+    for name, namespace in node.get_node_names_and_namespaces():
+        if not include_hidden and is_hidden_name(name):
+            continue
+        names.append(('' if namespace == '/' else namespace.rstrip('/')) + '/' + name)
+    return names
+
+
+def wait_for_node(node, full_name: str, timeout: float) -> int:
+    """
+    Spin until the node ``full_name`` is in the graph; return how many such nodes there are.
+
+    Returns 0 when it is not discovered within ``timeout`` seconds.
+    """
+    full_name = absolute_node_name(full_name)
+    count = spin_until(node, lambda: node_full_names(node).count(full_name), timeout=timeout)
+    raise_if_shut_down(node)
+    return count or 0
+
+
+def wait_until_settled(node, snapshot, timeout: float, settle: float = SETTLE_S, ready=None):
+    """
+    Spin until ``snapshot()`` has returned the same value for ``settle`` seconds.
+
+    With ``ready``, the settling starts only once ``ready(value)`` is true (e.g. a node's
+    endpoints have started to arrive). Returns the last value, also when ``timeout`` seconds
+    pass first (the graph was still changing: the answer is as complete as discovery got).
+    """
+    state = {'value': snapshot(), 'since': time.monotonic()}
+
+    def settled():
+        value = snapshot()
+        now = time.monotonic()
+        if value != state['value'] or (ready is not None and not ready(value)):
+            state['value'], state['since'] = value, now
+        return now - state['since'] >= settle
+    spin_until(node, settled, timeout=max(timeout, settle))
+    raise_if_shut_down(node)
+    return state['value']
+
+
+def wait_for_service(node, client, timeout: float) -> bool:
+    """Spin until the server of ``client`` is available; False after ``timeout`` seconds."""
+    ready = bool(spin_until(node, client.service_is_ready, timeout=timeout))
+    raise_if_shut_down(node)
+    return ready
+
+
+def call_service(node, client, request, timeout: float = SERVICE_TIMEOUT_S):
+    """
+    Call the service of ``client`` and spin until the response; return it.
+
+    Raises
+    ------
+    TimeoutError
+        No response within ``timeout`` seconds (the call is cancelled).
+    RuntimeError
+        The call failed (the exception of the future, as text).
+
+    """
+    future = client.call_async(request)
+    spin_until(node, future.done, timeout=timeout)
+    raise_if_shut_down(node)
+    if not future.done():
+        client.remove_pending_request(future)
+        raise TimeoutError(f"no response from '{client.service_name}' within {timeout:g} s")
+    if future.exception() is not None:
+        raise RuntimeError(f"calling '{client.service_name}' failed: {future.exception()}")
+    return future.result()

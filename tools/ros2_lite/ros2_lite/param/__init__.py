@@ -1,0 +1,1 @@
+"""Sub-verbs of ``ros2 param`` (entry-point group ``ros2_lite.param.verb``)."""
