@@ -161,6 +161,12 @@ class ExoPlant:
     urdf_text : str, optional
         URDF to load instead of ``build_urdf(body_mass, body_height)``. It must contain the 12
         revolute joints of :data:`ALL_JOINTS` and no other movable joint, rooted at ``pelvis``.
+    stick_slip : (breakaway, sliding, stribeck_velocity), optional
+        Stick-slip friction of the ten drives (three sequences of 10, N m, N m, rad/s;
+        :func:`exo_sim.device.stick_slip_arrays`) instead of the actuator configuration's
+        smooth Coulomb term, whose ``coulomb`` is then not used (the viscous term stays).
+        Solved each step by :func:`exo_sim.friction.solve_stick_slip`: a joint whose load
+        stays below its breakaway torque does not move.
 
     Raises
     ------
@@ -175,8 +181,10 @@ class ExoPlant:
                  actuator_config: Union[None, str, Path, Mapping] = None, dt: float = 1e-3,
                  gravity: float = 9.81, initial_positions: Optional[Mapping[str, float]] = None,
                  initial_velocities: Optional[Mapping[str, float]] = None,
-                 urdf_text: Optional[str] = None) -> None:
+                 urdf_text: Optional[str] = None,
+                 stick_slip: Optional[Sequence[Sequence[float]]] = None) -> None:
         self._cid: Optional[int] = None
+        self._stick_slip = self._check_stick_slip(stick_slip)
         body_mass = _positive(body_mass, 'body_mass')
         body_height = _positive(body_height, 'body_height')
         self._dt = _positive(dt, 'dt')
@@ -207,6 +215,25 @@ class ExoPlant:
     # ------------------------------------------------------------------------------------------
     # construction
     # ------------------------------------------------------------------------------------------
+
+    @staticmethod
+    def _check_stick_slip(values):
+        if values is None:
+            return None
+        try:
+            arrays = [np.array(v, dtype=float) for v in values]
+        except (TypeError, ValueError):
+            raise ValueError('stick_slip: expected (breakaway, sliding, stribeck_velocity), '
+                             'three sequences of 10 numbers') from None
+        if len(arrays) != 3 or any(a.shape != (10,) for a in arrays):
+            raise ValueError('stick_slip: expected (breakaway, sliding, stribeck_velocity), '
+                             'three sequences of 10 numbers')
+        breakaway, sliding, velocity = arrays
+        if not all(np.isfinite(a).all() for a in arrays) or (sliding < 0).any() \
+                or (breakaway < sliding).any() or (velocity <= 0).any():
+            raise ValueError('stick_slip: expected finite values with breakaway >= sliding >= '
+                             '0 and stribeck_velocity > 0')
+        return breakaway, sliding, velocity
 
     @staticmethod
     def _check_initial(values, what: str, unit: str) -> dict:
@@ -320,6 +347,13 @@ class ExoPlant:
         self._fc = full(d.coulomb, 0.0)
         self._veps = full(d.coulomb_velocity, 1.0)
         self._inv_veps = full(1.0 / d.coulomb_velocity, 0.0)
+        if self._stick_slip is not None:
+            # the drives' Coulomb friction is the stick-slip law; the smooth part is linear
+            self._fc = full(0.0, 0.0)
+            self._ss_idx = act
+            self._ss_breakaway, self._ss_sliding, self._ss_velocity = self._stick_slip
+            self._ss_stuck = None
+            self._ss_sign = None
         self._k = full(0.0, [p.stiffness for p in passive])
         self._rest = full(0.0, [p.rest_angle for p in passive])
         self._limit = d.torque_limit
@@ -457,7 +491,8 @@ class ExoPlant:
             raise ValueError(f'torques: non-finite value for {", ".join(bad)}')
         return tau
 
-    def step(self, torques: Union[Sequence[float], Mapping[str, float]]) -> Tuple[float, ...]:
+    def step(self, torques: Union[Sequence[float], Mapping[str, float]],
+             external: Optional[Sequence[float]] = None) -> Tuple[float, ...]:
         """
         Apply joint torques for one time step and advance the simulation by ``dt``.
 
@@ -467,6 +502,10 @@ class ExoPlant:
             Commanded joint torques (N m): a sequence in :data:`ACTUATED_JOINTS` order, or a
             mapping by actuated joint name (joints left out get 0). Positive torque drives the
             anatomical angle up.
+        external : sequence of 12 floats, optional
+            Torques (N m, :data:`ALL_JOINTS` order) from outside the drives, constant over the
+            step: the wearer's (:mod:`exo_sim.wearer`). Not saturated and not part of the
+            drives' ``effort``.
 
         Returns
         -------
@@ -491,7 +530,12 @@ class ExoPlant:
         cmd[self._act] = sat
         # everything but the friction, which is evaluated at the end-of-step velocity
         rhs = cmd - pre.spring - pre.h
-        qdd, friction = self._solve_backward_euler(pre, rhs, self._qd)
+        if external is not None:
+            rhs += self._parse_external(external)
+        if self._stick_slip is not None:
+            qdd, friction = self._solve_stick_slip(pre, rhs, self._qd)
+        else:
+            qdd, friction = self._solve_backward_euler(pre, rhs, self._qd)
         self._qdd_guess = qdd
         tau_pb = pre.m @ qdd + pre.h
         pb.setJointMotorControlArray(self._body, self._jidx, pb.TORQUE_CONTROL,
@@ -523,6 +567,13 @@ class ExoPlant:
         m, h = self._rigid_terms(q, qd)
         a_mat = m.copy()
         a_mat.reshape(144)[::13] += self._armature
+        if self._stick_slip is not None:
+            # the linear part of the step: H = A + dt diag(b) (friction.solve_stick_slip)
+            lin = a_mat.copy()
+            lin.reshape(144)[::13] += self._dt * self._b
+            self._prepared = _Prepared(m, h, self._k * (q - self._rest), a_mat, None, None,
+                                       lin)
+            return self._prepared
         qdd = self._qdd_guess
         v = qd + self._dt * qdd
         f = self._friction(v)
@@ -545,6 +596,43 @@ class ExoPlant:
         x = np.abs(v * self._inv_veps)
         logcosh = x + np.log1p(np.exp(-2.0 * x)) - _LOG2
         return float(np.sum(0.5 * self._b * v * v + self._fc * self._veps * logcosh))
+
+    def _parse_external(self, external) -> np.ndarray:
+        ext = np.asarray(external, dtype=float) if not isinstance(external, np.ndarray) \
+            else external.astype(float, copy=False)
+        if ext.shape != (12,):
+            raise ValueError(f'external: expected 12 torques in ALL_JOINTS order, got shape '
+                             f'{ext.shape}')
+        if not np.isfinite(ext).all():
+            raise ValueError('external: non-finite torque')
+        return ext
+
+    def _solve_stick_slip(self, pre: '_Prepared', rhs: np.ndarray, v0: np.ndarray):
+        """
+        Solve ``a_mat qdd + b (v0 + dt qdd) + lam = rhs`` with stick-slip ``lam`` on the drives.
+
+        The friction level is the Stribeck curve at the start-of-step velocity; the active
+        set (stuck joints, sliding directions) is warm-started from the previous step
+        (:func:`exo_sim.friction.solve_stick_slip`). Returns ``qdd`` and the friction torques
+        ``b v + lam`` at the end-of-step velocity ``v``.
+        """
+        from exo_sim.friction import solve_stick_slip, stribeck_level
+        idx = self._ss_idx
+        level = stribeck_level(v0[idx], self._ss_breakaway, self._ss_sliding,
+                               self._ss_velocity)
+        sol = solve_stick_slip(pre.hess, rhs - self._b * v0, v0, self._dt, idx, level,
+                               self._ss_stuck, self._ss_sign)
+        self._ss_stuck, self._ss_sign = sol.stuck, sol.sign
+        friction = self._b * (v0 + self._dt * sol.x)
+        friction[idx] += sol.lam
+        return sol.x, friction
+
+    @property
+    def stuck_joints(self) -> Tuple[str, ...]:
+        """Return the drives held by static friction after the last step (stick-slip only)."""
+        if self._stick_slip is None or self._ss_stuck is None:
+            return ()
+        return tuple(n for n, s in zip(ACTUATED_JOINTS, self._ss_stuck) if s)
 
     def _solve_backward_euler(self, pre: '_Prepared', rhs: np.ndarray, v0: np.ndarray):
         """
