@@ -23,7 +23,7 @@ from graph import experiment_states, launch, Observer, ros2_run
 
 from exo_graph import contract
 from exo_graph import qos as graph_qos
-from exo_description.model import ACTUATED_JOINTS
+from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
 from exo_description.scenario import load_scenario
 from exo_gait.gait import BaseGait, GaitReference, ModeSwitch, load_gait_config
 
@@ -99,6 +99,61 @@ def test_lockstep_unstable_law_equals_in_process_experiment(ros_domain_id, tmp_p
     assert len(graph_states) == len(ref_states) == 1500
     for got, want in zip(_arrays(graph_states), _arrays(ref_states)):
         npt.assert_array_equal(got, want)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('scenario', ['rehab_device', 'rehab_spastic'])
+def test_device_and_wearer_scenarios_equal_in_process_experiment(ros_domain_id, tmp_path,
+                                                                 scenario):
+    """
+    The device's measurement, the true state and the wearer's torques: bit for bit those of the
+    in-process experiment with the same scenario and seed (rehab's gains: the same law).
+
+    3 s with the switch at 1.5 s: the fast mode's stretch of the spastic ankle is past its
+    reflex threshold, and a new stride redraws the threshold.
+    """
+    from exo_bag import open_bag
+    from exo_control import experiment
+    from exo_description.scenario import tuned_gains_path
+    gains = tuned_gains_path('rehab', 'mfanftsmc')
+    topics = [contract.JOINT_STATES_TOPIC, contract.TRUE_JOINT_STATES_TOPIC]
+    if scenario == 'rehab_spastic':
+        topics.append(contract.WEARER_TORQUE_TOPIC)
+    obs = Observer(ros_domain_id)
+    for topic in topics:
+        obs.record(topic, JointState, KEEP_ALL, raw=True)
+    graph = launch('duration:=3.0', 'switch_at:=1.5', f'scenario:={scenario}',
+                   f'gains_file:={gains}', 'wearer_seed:=7', 'wait_for:=test_observer')
+    try:
+        graph.wait_for_line(r'discovery complete: simulation starts')
+        code = graph.wait(timeout=900)
+        obs.wait_until(lambda: all(len(obs.get(t)) >= 3000 for t in topics), timeout=30,
+                       what='3000 messages on each topic')
+    finally:
+        graph.kill_group()
+        obs.close()
+    assert code == 0, graph.output[-3000:]
+    graph.assert_no_traceback()
+    args = ['--controller', 'mfanftsmc', '--scenario', scenario, '--gains', str(gains),
+            '--duration', '3.0', '--switch-at', '1.5', '--wearer-seed', '7', '--out',
+            str(tmp_path), '--quiet']
+    assert experiment.main(args) == 0
+    with open_bag(tmp_path / 'run.mcap') as bag:
+        want = {t: [bytes(m.data) for m in bag.messages(topics=[t])] for t in topics}
+        assert set(bag.topics) >= set(topics)
+    for topic in topics:
+        got = [bytes(m) for m in obs.get(topic)]
+        assert len(got) == len(want[topic]) == 3000, topic
+        assert got == want[topic], topic
+    measured, true = (_states(want[t]) for t in topics[:2])
+    # what the controllers read is not the truth: quantized to 17-bit counts and 2 cycles late
+    q_meas = np.array([s.position for s in measured])
+    q_true = np.array([s.position for s in true])
+    count = 2 * np.pi / 2 ** 17
+    knee = ALL_JOINTS.index('left_knee_fe')
+    npt.assert_allclose(q_meas[:, knee] / count, np.round(q_meas[:, knee] / count), atol=1e-6)
+    assert np.abs(q_meas[500:, knee] - np.round(q_true[498:-2, knee] / count) * count).max() \
+        < 1e-12
 
 
 def test_two_lockstep_runs_are_byte_identical(ros_domain_id):

@@ -113,8 +113,10 @@ def test_bag_folder_layout_and_metadata(graph):
     with open_bag(out) as reader:
         assert {name: t.count for name, t in reader.topics.items()} == counts
         # the launch passes the run's scenario and law to the recorder
-        assert reader.custom_data == {'scenario': 'rehab', 'controller': 'mfanftsmc'}
-    assert info['custom_data'] == {'scenario': 'rehab', 'controller': 'mfanftsmc'}
+        assert reader.custom_data == {'scenario': 'rehab', 'controller': 'mfanftsmc',
+                                      'gains_file': ''}
+    assert info['custom_data'] == {'scenario': 'rehab', 'controller': 'mfanftsmc',
+                                   'gains_file': ''}
 
 
 def test_counts_stamps_and_nothing_lost(graph, graph_messages):

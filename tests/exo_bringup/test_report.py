@@ -532,6 +532,15 @@ def test_ratio_and_ratios():
     r = report.ratios(first, other)
     assert r['joints']['j'] == {'max_abs_e': 0.5, 'time_at_limit_s': None}
     assert r['feet']['left'] == {'max_abs_m': [0.5, 0.25, 0.25], 'rms_m': [2.0, 2.0, 2.0]}
+    # groups of metrics (the TDE error) get their members' ratios; text is no ratio
+    first['joints']['j'].update(tde_error={'rms_Nm': 2.0, 'max_Nm': 8.0}, law='mfc')
+    other['joints']['j'].update(tde_error={'rms_Nm': 1.0, 'max_Nm': 2.0}, law='tde2')
+    r = report.ratios(first, other)['joints']['j']
+    assert r['tde_error'] == {'rms_Nm': 0.5, 'max_Nm': 0.25} and 'law' not in r
+    other['joints']['j']['tde_error'] = None  # a law without an estimate
+    assert report.ratios(first, other)['joints']['j']['tde_error'] == {'rms_Nm': None,
+                                                                       'max_Nm': None}
+    assert report.ratio('1', 2.0) is None and report.ratio(True, 2.0) is None
 
 
 def test_parse_bag_arg_and_zoom(tmp_path):

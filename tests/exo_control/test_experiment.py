@@ -33,11 +33,15 @@ def test_outputs_and_metric_keys(short_run):
     assert metrics['scenario'] == 'rehab'  # the default scenario, recorded
     assert metrics['gains_file'].endswith('tuned/rehab/mfanftsmc.yaml')
     with open_bag(short_run / 'run.mcap') as reader:
-        assert reader.custom_data == {'scenario': 'rehab', 'controller': 'mfanftsmc'}
+        assert reader.custom_data == {'scenario': 'rehab', 'controller': 'mfanftsmc',
+                                      'gains_file': metrics['gains_file']}
     assert metrics['duration_s'] == 0.3 and metrics['switch_at_s'] == 0.1
+    assert metrics['device'] is None and metrics['wearer'] is None
     assert set(metrics['joints']) == set(ACTUATED_JOINTS)
     for m in metrics['joints'].values():
-        assert {'max_abs_e', 'rms_e', 'max_abs_tau', 'tau_tv_per_s'} <= set(m)
+        assert {'max_abs_e', 'rms_e', 'max_abs_tau', 'tau_tv_per_s', 'tde_error'} <= set(m)
+        assert set(m['tde_error']) == {'rms_Nm', 'max_Nm'}
+        assert 0 <= m['tde_error']['rms_Nm'] <= m['tde_error']['max_Nm']
         assert m['max_abs_e'] >= m['rms_e'] >= 0
     for side in ('left', 'right'):
         assert len(metrics['feet'][side]['max_abs_m']) == 3
@@ -115,7 +119,8 @@ def test_runs_are_deterministic(tmp_path):
     (['--controller', 'pid'], '--controller'),
     (['--duration', '-1'], '--duration'),
     (['--switch-at', '-2'], '--switch-at'),
-    (['--scenario', 'moon'], "--scenario: unknown scenario 'moon' (known: paper, rehab)"),
+    (['--scenario', 'moon'], "--scenario: unknown scenario 'moon' (known: paper, rehab, "
+                             "rehab_device, rehab_spastic)"),
     (['--gains', 'missing.yaml'], 'missing.yaml'),
 ])
 def test_bad_arguments_exit_2(tmp_path, capsys, args, word):
@@ -123,6 +128,43 @@ def test_bad_arguments_exit_2(tmp_path, capsys, args, word):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and word in err[0]
+
+
+def _device_file(tmp_path, **change):
+    import yaml
+    from exo_sim.device import default_device_path
+    data = yaml.safe_load(default_device_path().read_text())
+    data['drives']['left_knee_fe'] = {**data['drives']['left_knee_fe'], **change}
+    path = tmp_path / 'device.yaml'
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.parametrize('change, word', [
+    ({'delay_cycles': -1}, 'drives.left_knee_fe.delay_cycles: must be >= 0 cycles, got -1'),
+    ({'encoder_bits': 40}, 'drives.left_knee_fe.encoder_bits: must be 8-32 bits per turn'),
+    ({'breakaway': 1.0}, 'drives.left_knee_fe.breakaway: 1.0 N m is below the sliding friction'),
+    ({'gearbox': 'x'}, 'drives.left_knee_fe: unknown field(s) gearbox'),
+])
+def test_a_bad_device_exits_2_naming_the_field(tmp_path, capsys, change, word):
+    path = _device_file(tmp_path, **change)
+    code = experiment.main(['--scenario', 'rehab', '--device', str(path), '--duration', '0.01',
+                            '--out', str(tmp_path / 'o'), '--quiet'])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and word in err[0] and str(path) in err[0], err
+
+
+def test_an_unknown_scenario_field_exits_2(tmp_path, capsys):
+    from exo_description.scenario import load_scenario
+    text = load_scenario('rehab_device').path.read_text().replace('name: rehab_device',
+                                                                  'name: mine')
+    path = tmp_path / 'mine.yaml'
+    path.write_text(text + 'backlash: 0.1\n')
+    code = experiment.main(['--scenario', str(path), '--out', str(tmp_path / 'o'), '--quiet'])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown key 'backlash'" in err[0], err
 
 
 def test_unwritable_and_existing_out(tmp_path, capsys):
@@ -190,3 +232,26 @@ def test_a_full_disk_is_one_line_and_exit_1(tmp_path, capsys, monkeypatch):
     assert code == 1
     assert 'experiment: error:' in err and 'No space left on device' in err
     assert 'Traceback' not in err
+
+
+def test_the_device_and_the_wearer_enlarge_the_tde_error():
+    """
+    What the device scenarios are for: a larger TDE error than `rehab`, with the same law and
+    gains (rehab's tuned MFANFTSMC), 4 s with the switch at 2 s. Measured: mean rms 0.44 N m
+    (rehab), 1.21 (rehab_device), 1.23 (rehab_spastic).
+    """
+    from exo_control.experiment import Experiment, compute_metrics
+    from exo_description.scenario import tuned_gains_path
+    gains = tuned_gains_path('rehab', 'mfanftsmc')
+    mean_rms = {}
+    for scenario in ('rehab', 'rehab_device', 'rehab_spastic'):
+        with Experiment(controller='mfanftsmc', scenario=scenario, gains_path=gains,
+                        duration=4.0, switch_at=2.0) as exp:
+            metrics = compute_metrics(exp, exp.run())
+        assert metrics['device'] is None if scenario == 'rehab' else \
+            metrics['device'].endswith('device_rehab.yaml')
+        assert (metrics['wearer'] is not None) == (scenario == 'rehab_spastic')
+        values = [j['tde_error']['rms_Nm'] for j in metrics['joints'].values()]
+        mean_rms[scenario] = sum(values) / len(values)
+    assert mean_rms['rehab_device'] > 2 * mean_rms['rehab'], mean_rms
+    assert mean_rms['rehab_spastic'] > 2 * mean_rms['rehab'], mean_rms

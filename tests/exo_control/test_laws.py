@@ -169,6 +169,26 @@ def test_tde2_two_steps_by_hand():
     assert_allclose(c.E_hat, E1 + DT * 0.5 * 1.5 * 0.6 ** 0.5 * abs(s1), rtol=1e-13)
 
 
+def test_lumped_terms_the_models_needed_by_hand():
+    """F of the first-order model (qdot = F + alpha tau) and of TDE2's (ddq = F + tau/M_bar)."""
+    for name in ('mfc', 'nftsmc', 'mfanftsmc'):
+        c = make_controller(name, table3_hip_fe(name), dt=DT)   # alpha = 1
+        assert c.lumped_term(0.2, 0.5, 3.0) == pytest.approx(0.5 - 1.0 * 3.0)
+        assert c.lumped_torque_scale() == 1.0
+    c = MFC(mfc_gains(), dt=DT)                                  # alpha = 2
+    assert_allclose(c.lumped_term(np.array([0.2, 0.0]), np.array([0.5, 1.0]),
+                                  np.array([3.0, -1.0])), [0.5 - 6.0, 1.0 + 2.0])
+    assert c.lumped_torque_scale() == 0.5
+    c = TDE2(tde2_gains(), dt=DT)                                # M_bar = 0.5
+    assert c.lumped_term(0.2, 0.5, 3.0) == pytest.approx((0.5 - 0.2) / DT - 3.0 / 0.5)
+    assert c.lumped_torque_scale() == 0.5
+    # the estimate of the next step is the term this step needed, from measured values: the
+    # TDE error of a plant that is exactly the model is zero
+    r0 = c.step(0.1, 0.4, 2.0, 0.0, 0.2)
+    r1 = c.step(0.1, 0.4, 2.0, 0.0, 0.3)
+    assert r1.F_hat == pytest.approx(c.lumped_term(0.2, 0.3, r0.tau))
+
+
 def test_sgn_of_zero_is_zero():
     # e = 0 and x1 = 0 -> s = 0: no switching term, no adaptation
     c = MFANFTSMC(mfanftsmc_gains(E_hat0=3.0), dt=DT)

@@ -8,13 +8,13 @@ from exo_sim.actuators import load_actuator_config
 
 
 def test_installed_scenarios_and_default():
-    assert sc.scenario_names() == ('paper', 'rehab')
+    assert sc.scenario_names() == ('paper', 'rehab', 'rehab_device', 'rehab_spastic')
     assert sc.DEFAULT_SCENARIO == 'rehab'
     assert sc.load_scenario().name == 'rehab'
     assert sc.load_scenario('').name == 'rehab'
 
 
-@pytest.mark.parametrize('name', ['paper', 'rehab'])
+@pytest.mark.parametrize('name', ['paper', 'rehab', 'rehab_device', 'rehab_spastic'])
 def test_each_scenario_loads_its_files(name):
     s = sc.load_scenario(name)
     assert s.path.name == f'{name}.yaml' and s.description
@@ -28,6 +28,15 @@ def test_each_scenario_loads_its_files(name):
     assert all(limits[f'{side}_{j}'] == 120.0 for side in ('left', 'right')
                for j in ('hip_aa', 'hip_ei', 'hip_fe', 'knee_fe'))
     assert limits['left_ankle_fe'] == limits['right_ankle_fe'] == 80.0
+    # the device and the wearer: only in the scenarios named after them
+    assert (s.device_path is not None) == (name in ('rehab_device', 'rehab_spastic'))
+    assert (s.wearer_path is not None) == (name == 'rehab_spastic')
+    if s.device_path is not None:
+        from exo_sim.device import load_device_config
+        assert load_device_config(s.device_path).drives['left_knee_fe'].delay_cycles == 3
+    if s.wearer_path is not None:
+        from exo_sim.wearer import load_wearer_config
+        assert load_wearer_config(s.wearer_path).spastic_legs == ('left',)
     if name == 'paper':
         assert s.gain_set == 'table3'
         assert (params.period, params.speed) == (0.6, 0.95)
@@ -56,7 +65,8 @@ def test_gain_sets():
 def test_unknown_scenario_is_one_line_naming_the_known_ones():
     with pytest.raises(sc.ScenarioError) as err:
         sc.load_scenario('fast_walk')
-    assert str(err.value) == "unknown scenario 'fast_walk' (known: paper, rehab)"
+    assert str(err.value) == ("unknown scenario 'fast_walk' (known: paper, rehab, rehab_device, "
+                              "rehab_spastic)")
 
 
 def _write(tmp_path, text, name='mine.yaml'):
@@ -78,6 +88,10 @@ def test_a_scenario_file_by_path(tmp_path):
     s = sc.load_scenario(_write(tmp_path, GOOD))
     assert s.name == 'mine' and s.gain_set == 'table3'
     assert s.gait_path.name == 'gait.yaml'
+    assert s.device_path is None and s.wearer_path is None
+    s = sc.load_scenario(_write(tmp_path, GOOD + 'device: {package: exo_sim, file: '
+                                'config/device_rehab.yaml}\n'))
+    assert s.device_path.name == 'device_rehab.yaml' and s.wearer_path is None
 
 
 @pytest.mark.parametrize('change, word', [
@@ -85,6 +99,10 @@ def test_a_scenario_file_by_path(tmp_path):
     (('name: mine', 'name: other'), "must equal the file name 'mine'"),
     (('gains: table3', 'gains: best'), 'gains must be one of table3, tuned'),
     (('gains: table3', 'gains: table3\nspeed: 1'), "unknown key 'speed'"),
+    (('gains: table3', 'gains: table3\ndevice: {package: exo_sim, file: config/none.yaml}'),
+     'device: '),
+    (('gains: table3', 'gains: table3\nwearer: config/wearer_spastic.yaml'),
+     'wearer must be {package: NAME, file: RELATIVE/PATH}'),
     (('description: a test scenario\n', ''), "missing key 'description'"),
     (('config/gait.yaml', 'config/none.yaml'), 'gait: '),
     (('{package: exo_sim, file: config/actuators.yaml}', 'actuators.yaml'),

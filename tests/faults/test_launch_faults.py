@@ -183,3 +183,44 @@ def test_a_refused_bag_path_ends_the_launch_with_exit_2(ros_domain_id, tmp_path)
     assert (existing / 'something').read_text() == 'keep me'      # nothing lost
     _assert_stopped_cleanly(out, _pids(out), failed=next(n for n in _pids(out)
                                                          if n.startswith('recorder')))
+
+
+@pytest.mark.parametrize('param, change, message', [
+    ('device_config', {'delay_cycles': -1},
+     'drives.left_knee_fe.delay_cycles: must be >= 0 cycles, got -1'),
+    ('device_config', {'encoder_bits': 6},
+     'drives.left_knee_fe.encoder_bits: must be 8-32 bits per turn, got 6'),
+    ('wearer_config', None, "unknown field(s) tremor"),
+])
+def test_a_bad_device_or_wearer_ends_the_launch_with_exit_2(ros_domain_id, tmp_path, param,
+                                                            change, message):
+    """The simulator refuses the file at start, naming the parameter and the field."""
+    import yaml
+    from exo_sim.device import default_device_path
+    from exo_sim.wearer import default_config_path
+    if param == 'device_config':
+        data = yaml.safe_load(default_device_path().read_text())
+        data['drives']['left_knee_fe'] = {**data['drives']['left_knee_fe'], **change}
+    else:
+        data = {**yaml.safe_load(default_config_path().read_text()), 'tremor': 1.0}
+    path = tmp_path / 'bad.yaml'
+    path.write_text(yaml.safe_dump(data))
+    started = time.monotonic()
+    graph = launch('scenario:=rehab_device', f'{param}:={path}',
+                   f'gains_file:={_rehab_gains()}')
+    try:
+        code = graph.wait(timeout=START_FAILURE_WITHIN_S)
+    finally:
+        graph.kill_group()
+    out = graph.output
+    assert code == 2, out
+    assert time.monotonic() - started < START_FAILURE_WITHIN_S
+    line = next(line for line in out.splitlines() if f'error: parameter {param}:' in line)
+    assert message in line and str(path) in line, line
+    _assert_stopped_cleanly(out, _pids(out), failed=next(n for n in _pids(out)
+                                                         if n.startswith('sim_node')))
+
+
+def _rehab_gains():
+    from exo_description.scenario import tuned_gains_path
+    return tuned_gains_path('rehab', 'mfanftsmc')

@@ -59,7 +59,8 @@ def _parser():
     p = argparse.ArgumentParser(prog='main_job', description=__doc__.strip().splitlines()[0])
     p.add_argument('--controller', default='mfanftsmc')
     p.add_argument('--scenario', default=None,
-                   help='scenario: rehab (default) or paper (gait, drives, gains)')
+                   help='scenario: rehab (default), rehab_device, rehab_spastic or paper (gait, '
+                        'drives, device, wearer, gains)')
     p.add_argument('--gains', default=None,
                    help="controller gains YAML (default: the scenario's gains of the law)")
     p.add_argument('--duration', type=float, default=8.0, help='sim seconds (default 8)')
@@ -446,7 +447,8 @@ def main(args=None) -> int:
     from exo_control.experiment import summary_table
     from exo_control.laws import FIELDS
     from exo_control.metrics import run_metrics
-    from exo_description.model import ACTUATED_JOINTS
+    from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
+    from exo_graph.contract import TRUE_JOINT_STATES_TOPIC
 
     cmd = launch_command(controller=ns.controller, duration=ns.duration, layout=ns.layout,
                          bag=out / 'bag' if ns.record else None, scenario=scenario.name,
@@ -475,13 +477,15 @@ def main(args=None) -> int:
         print(f'main_job: error: the graph exited with code {code} (see {log_path})',
               file=sys.stderr)
         return 1
+    run = None
     if ns.record:
-        from exo_bringup.report import ReportError
+        from exo_bringup.report import read_run, ReportError
         try:
-            rows = records_from_bag(out / 'bag')
+            run = read_run(os.fspath(out / 'bag'), 'main_job', quiet=True)
         except ReportError as exc:
             print(f'main_job: error: the bag {out / "bag"}: {exc}', file=sys.stderr)
             return 1
+        rows = run.records
     n = min(len(r) for r in rows.values())
     what = 'recorded' if ns.record else 'received'
     if n < int(round(ns.duration * 1000)):
@@ -490,13 +494,32 @@ def main(args=None) -> int:
         return 1
     records = {j: np.array(r[:n]) for j, r in rows.items()}
     tau_max = {j: gains_for(ns.controller, j, table).tau_max for j in ACTUATED_JOINTS}
-    body = run_metrics(records, 1e-3, field_names=FIELDS, tau_max=tau_max)
+    true_q = errors_of = None
+    if run is not None and run.truth_topic == TRUE_JOINT_STATES_TOPIC:
+        true_q = {j: run.true_q[:n, ALL_JOINTS.index(j)] for j in records}
+        errors_of = 'the true state (/sim/true_joint_states)'
+    elif run is None and (scenario.device_path is not None):
+        errors_of = "the controllers' readings (not recorded: the true state is in the bag)"
+    body = run_metrics(records, 1e-3, field_names=FIELDS, tau_max=tau_max, true_q=true_q)
+    true_qdot = None
+    if run is not None and run.true_qdot is not None:
+        true_qdot = {j: run.true_qdot[:n, ALL_JOINTS.index(j)] for j in records}
+    elif run is None and scenario.device_path is None:   # the controllers read the truth
+        true_qdot = {j: r[:, FIELDS.index('qdot')] for j, r in records.items()}
+    if true_qdot is not None:
+        from exo_control.experiment import build_controllers
+        from exo_control.metrics import tde_error_metrics
+        tde = tde_error_metrics(build_controllers(ns.controller, gains_path=gains_path),
+                                records, true_qdot, field_names=FIELDS)
+        for joint, value in tde.items():
+            body['joints'][joint]['tde_error'] = value
     switch = switch_time_from_log(log_path)
     metrics = {'controller': ns.controller, 'scenario': scenario.name,
                'gains_file': os.fspath(gains_path), 'duration_s': ns.duration,
                'switch_at_s': switch,
                'steps': n, 'dt_s': 1e-3, 'joints': body['joints'], 'feet': body['feet'],
-               'wall_s': wall, 'rtf': ns.duration / wall, 'source': 'ros2 graph (lockstep)'}
+               'wall_s': wall, 'rtf': ns.duration / wall, 'source': 'ros2 graph (lockstep)',
+               'errors_of': errors_of or 'the true state'}
     (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n')
     print(summary_table(metrics))
     print(f'switch time Ts = {switch} s (intention published at sim t >= {ns.intention_at} s); '

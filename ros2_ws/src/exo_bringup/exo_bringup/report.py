@@ -49,7 +49,7 @@ from exo_description.model import ACTUATED_JOINTS, ACTUATED_LEG_JOINTS, ALL_JOIN
 from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, controller_state_topic,
                                 CONTROLLER_STATE_TYPE, effort_command_topic, EFFORT_COMMAND_TYPE,
                                 JOINT_STATES_TOPIC, JOINT_STATES_TYPE, MODE_TOPIC, MODE_TYPE,
-                                MODES)
+                                MODES, TRUE_JOINT_STATES_TOPIC, TRUE_JOINT_STATES_TYPE)
 from exo_graph.runtime import quiet_when_stdout_closed
 
 __all__ = ['ReportError', 'Run', 'main', 'parse_bag_arg', 'default_label', 'parse_zoom',
@@ -335,8 +335,9 @@ def switch_from_modes(times_s: Sequence[float], modes: Sequence[str]
 
 
 def ratio(value, reference) -> Optional[float]:
-    """``value / reference``; None when either is missing or the reference is 0."""
-    if value is None or reference is None:
+    """``value / reference``; None when either is missing or no number, or the reference is 0."""
+    if not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+               for x in (value, reference)):
         return None
     if reference == 0 or not math.isfinite(reference) or not math.isfinite(value):
         return None
@@ -359,7 +360,14 @@ def ratios(first: Mapping, other: Mapping) -> dict:
         mine = other.get('joints', {}).get(joint)
         if mine is None:
             continue
-        joints[joint] = {k: ratio(mine.get(k), v) for k, v in ref.items()}
+        row = {}
+        for k, v in ref.items():
+            if isinstance(v, Mapping):  # a group of metrics (tde_error: rms_Nm, max_Nm)
+                theirs = mine.get(k) if isinstance(mine.get(k), Mapping) else {}
+                row[k] = {m: ratio(theirs.get(m), x) for m, x in v.items()}
+            elif v is None or isinstance(v, (int, float)) and not isinstance(v, bool):
+                row[k] = ratio(mine.get(k), v)
+        joints[joint] = row
     feet = {}
     for side, ref in first.get('feet', {}).items():
         mine = other.get('feet', {}).get(side)
@@ -399,7 +407,15 @@ class Run:
         How rows were put on the time axis.
     notes : list of str
     custom_data : dict
-        The bag's rosbag2 ``custom_data`` (``scenario``, ``controller`` of the run).
+        The bag's rosbag2 ``custom_data`` (``scenario``, ``controller``, ``gains_file`` of the
+        run).
+    true_q, true_qdot : numpy.ndarray, shape (N, 12), or None
+        The plant's true state at each sample (``ALL_JOINTS`` order): from
+        ``/sim/true_joint_states`` when the bag has it (the controllers read a device or noise),
+        else from ``/joint_states`` (then the truth itself); None when neither covers every
+        sample.
+    truth_topic : str or None
+        Where ``true_q`` came from.
 
     """
 
@@ -416,6 +432,9 @@ class Run:
     timing: str = ''
     notes: List[str] = field(default_factory=list)
     custom_data: Dict[str, str] = field(default_factory=dict)
+    true_q: Optional[np.ndarray] = None
+    true_qdot: Optional[np.ndarray] = None
+    truth_topic: Optional[str] = None
 
     @property
     def scenario(self) -> Optional[str]:
@@ -515,6 +534,7 @@ def _read(bag, path, label, quiet, switch_at, transient) -> Run:
     wall0 = time.perf_counter()
     raw = _collect(bag, path, sel, decode, CONTROLLER_STATE_LABEL, width, quiet, notes)
     common, records, dropped, dt, timing = _time_axis(path, sel, raw)
+    true_q, true_qdot, truth_topic = _truth(raw, common, notes)
     switch, switch_note = _switch_of(sel, raw, common, notes, switch_at, transient)
     if not quiet:
         print(f'{PROG}: {label}: {common.size} samples of {dt * 1e3:.3g} ms, '
@@ -524,7 +544,8 @@ def _read(bag, path, label, quiet, switch_at, transient) -> Run:
                messages=bag.message_count,
                switch=switch, switch_note=switch_note, missing_topics=sel.missing,
                dropped={j: d for j, d in dropped.items() if d}, timing=timing, notes=notes,
-               custom_data=dict(bag.custom_data))
+               custom_data=dict(bag.custom_data), true_q=true_q, true_qdot=true_qdot,
+               truth_topic=truth_topic)
 
 
 def _select_topics(bag, path, notes: List[str]) -> SimpleNamespace:
@@ -567,8 +588,17 @@ def _select_topics(bag, path, notes: List[str]) -> SimpleNamespace:
                 optional[topic] = info
             else:
                 notes.append(f'{topic} has type {info.type}, not {type_name}: ignored')
+    truth = topics.get(TRUE_JOINT_STATES_TOPIC)
+    if truth is not None and truth.count:
+        if truth.type == TRUE_JOINT_STATES_TYPE:
+            optional[TRUE_JOINT_STATES_TOPIC] = truth
+        else:
+            notes.append(f'{TRUE_JOINT_STATES_TOPIC} has type {truth.type}, not '
+                         f'{TRUE_JOINT_STATES_TYPE}: ignored')
     has_mode = MODE_TOPIC in optional
     wanted = [JOINT_STATES_TOPIC, *cs_topic, *cmd_topic]
+    if TRUE_JOINT_STATES_TOPIC in optional:
+        wanted.append(TRUE_JOINT_STATES_TOPIC)
     if has_mode:
         wanted.append(MODE_TOPIC)
         if CLOCK_TOPIC in optional:
@@ -619,6 +649,9 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
     raw = SimpleNamespace(
         js_log=np.empty(counts[JOINT_STATES_TOPIC], dtype=np.int64),
         js_stamp=np.empty(counts[JOINT_STATES_TOPIC], dtype=np.int64),
+        states={t: (np.empty(counts[t], dtype=np.int64), np.empty((counts[t], len(ALL_JOINTS))),
+                    np.empty((counts[t], len(ALL_JOINTS))))
+                for t in (JOINT_STATES_TOPIC, TRUE_JOINT_STATES_TOPIC) if t in counts},
         cs_rows={t: np.empty((counts[t], width)) for t in sel.cs_topic},
         cs_log={t: np.empty(counts[t], dtype=np.int64) for t in sel.cs_topic},
         cs_pub={t: np.empty(counts[t], dtype=np.int64) for t in sel.cs_topic},
@@ -626,6 +659,7 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
         cmd_stamp={t: np.empty(counts[t], dtype=np.int64) for t in sel.cmd_topic},
         fill=dict.fromkeys(sel.wanted, 0), modes=[], clock_log=[], clock_stamp=[])
     names = None
+    order = {}   # joint name order of a state topic -> index into it of each of ALL_JOINTS
     n = 0
     progress(0)
     for m in bag.messages(sel.wanted):
@@ -656,6 +690,11 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
             _check_room(path, topic, k, raw.js_log)
             raw.js_log[k] = m.log_time_ns
             raw.js_stamp[k] = _stamp_ns(msg.header.stamp)
+            _store_state(raw.states[topic], k, msg, order)
+        elif topic == TRUE_JOINT_STATES_TOPIC:
+            msg = decode(m)
+            _check_room(path, topic, k, raw.states[topic][0])
+            _store_state(raw.states[topic], k, msg, order)
         elif topic == MODE_TOPIC:
             raw.modes.append((m.log_time_ns, decode(m).data.strip().lower()))
         elif topic == CLOCK_TOPIC:
@@ -669,6 +708,38 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
     k = raw.fill[JOINT_STATES_TOPIC]
     raw.js_log, raw.js_stamp = raw.js_log[:k], raw.js_stamp[:k]
     return raw
+
+
+def _store_state(arrays, k: int, msg, order: dict) -> None:
+    """Row ``k`` of a state topic's (stamps, q, qdot), in ``ALL_JOINTS`` order (NaN: none)."""
+    names = tuple(msg.name)
+    index = order.get(names)
+    if index is None:
+        index = order[names] = [names.index(j) if j in names else -1 for j in ALL_JOINTS]
+    stamps, q, qdot = arrays
+    stamps[k] = _stamp_ns(msg.header.stamp)
+    pos, vel = msg.position, msg.velocity
+    q[k] = [pos[i] if 0 <= i < len(pos) else math.nan for i in index]
+    qdot[k] = [vel[i] if 0 <= i < len(vel) else math.nan for i in index]
+
+
+def _truth(raw, common, notes: List[str]):
+    """``(true_q, true_qdot, topic)`` at the ``common`` stamps, or ``(None, None, None)``."""
+    topic = (TRUE_JOINT_STATES_TOPIC if TRUE_JOINT_STATES_TOPIC in raw.states
+             else JOINT_STATES_TOPIC)
+    stamps, q, qdot = raw.states[topic]
+    k = raw.fill[topic]
+    stamps, q, qdot = stamps[:k], q[:k], qdot[:k]
+    order = np.argsort(stamps, kind='stable')
+    stamps, q, qdot = stamps[order], q[order], qdot[order]
+    at = np.searchsorted(stamps, common)
+    ok = at < stamps.size
+    ok[ok] = stamps[at[ok]] == common[ok]
+    if not ok.all():
+        notes.append(f'{topic} does not cover every sample ({int(np.count_nonzero(~ok))} '
+                     'missing): no true-state metrics')
+        return None, None, None
+    return q[at], qdot[at], topic
 
 
 def _check_room(path, topic: str, k: int, array) -> None:
@@ -751,19 +822,54 @@ def _series(run: Run, dh) -> Series:
     return Series(run.label, run.t, run.records, ankle, ankle_ref)
 
 
-def bag_metrics(run: Run, tau_max: Mapping[str, float], dh) -> dict:
+def run_controllers(run: Run, notes: Optional[List[str]] = None):
+    """
+    Return the controllers of a bag's run (joint -> controller), for its TDE error; or None.
+
+    From the bag's ``custom_data``: ``controller`` and ``gains_file`` (empty: the scenario's
+    gains of the law, ``scenario``). None, with a note, when the bag does not say or the file
+    is not there.
+    """
+    from exo_control.experiment import build_controllers
+    law = run.custom_data.get('controller')
+    if not law:
+        return None
+    path = run.custom_data.get('gains_file') or None
+    try:
+        if path is None:
+            from exo_description.scenario import load_scenario
+            path = load_scenario(run.scenario).gains_path(law)
+        return build_controllers(law, gains_path=path, joints=tuple(run.records))
+    except (ValueError, OSError) as exc:
+        if notes is not None:
+            notes.append(f'{run.label}: no TDE error ({" ".join(str(exc).split())[:160]})')
+        return None
+
+
+def bag_metrics(run: Run, tau_max: Mapping[str, float], dh, controllers=None) -> dict:
     """
     Return the metrics.json entry of one bag.
 
-    Computed through :func:`exo_control.metrics.run_metrics`.
+    Computed through :func:`exo_control.metrics.run_metrics`: of the plant's true state when
+    the bag has ``/sim/true_joint_states``; with each joint's ``tde_error`` when the run's
+    ``controllers`` are given (:func:`run_controllers`) and the true state is known.
     """
-    from exo_control.metrics import run_metrics
+    from exo_control.metrics import run_metrics, tde_error_metrics
     sw = run.switch
     # samples before the switch (slow mode); the whole run when the switch is unknown
     split = (int(np.count_nonzero(run.t < sw.time_s)) if sw is not None
              else int(run.stamps.size))
+    true_q = None
+    if run.truth_topic == TRUE_JOINT_STATES_TOPIC:
+        true_q = {j: run.true_q[:, ALL_JOINTS.index(j)] for j in run.records}
     body = run_metrics(run.records, run.dt, field_names=_field_names(), tau_max=tau_max, dh=dh,
-                       split=split)
+                       split=split, true_q=true_q)
+    if controllers is not None and run.true_qdot is not None:
+        tde = tde_error_metrics(controllers, run.records,
+                                {j: run.true_qdot[:, ALL_JOINTS.index(j)] for j in run.records},
+                                field_names=_field_names())
+        for joint, value in tde.items():
+            body['joints'][joint]['tde_error'] = value
     return {
         'label': run.label,
         'scenario': run.scenario,
@@ -776,6 +882,7 @@ def bag_metrics(run: Run, tau_max: Mapping[str, float], dh) -> dict:
         't_start_s': float(run.stamps[0]) / 1e9,
         't_end_s': float(run.stamps[-1]) / 1e9,
         'timing': run.timing,
+        'truth': run.truth_topic,
         'switch': {
             'time_s': None if sw is None else sw.time_s,
             'transient_s': None if sw is None else sw.transient_s,
@@ -1015,7 +1122,7 @@ def _run(ns) -> int:
                'ankle': 'm'},
            'bags': {}, 'notes': notes}
     for run in runs:
-        doc['bags'][run.label] = bag_metrics(run, tau_max, dh)
+        doc['bags'][run.label] = bag_metrics(run, tau_max, dh, run_controllers(run, notes))
         if run.switch is None:
             notes.append(f'{run.label}: {run.switch_note}')
             _say(f'{run.path}: {run.switch_note}')

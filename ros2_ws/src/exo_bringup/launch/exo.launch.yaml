@@ -6,7 +6,7 @@
 # or dies ends the launch, which then exits with that node's code (ros2_lite's launch).
 launch:
 - arg: {name: controller, default: mfanftsmc, description: "control law: mfanftsmc | mfc | nftsmc | tde2"}
-- arg: {name: scenario, default: rehab, description: "scenario: rehab | paper (gait, drives and the law's gains; gait_file, actuator_config, gains_file override single pieces)"}
+- arg: {name: scenario, default: rehab, description: "scenario: rehab | rehab_device | rehab_spastic | paper (gait, drives, device, wearer and the law's gains; gait_file, actuator_config, device_config, wearer_config, gains_file override single pieces)"}
 - arg: {name: mode, default: lockstep, description: "simulator stepping: lockstep | realtime"}
 - arg: {name: layout, default: composed, description: "composed: one controller process; separate: one process per joint"}
 - arg: {name: duration, default: "0.0", description: "sim seconds to run (0: until stopped)"}
@@ -18,6 +18,9 @@ launch:
 - arg: {name: gains_file, default: "", description: "controller gains YAML (default: the scenario's gains of the law)"}
 - arg: {name: actuator_config, default: "", description: "actuator/plant YAML (default: the scenario's)"}
 - arg: {name: gait_file, default: "", description: "gait YAML (default: the scenario's)"}
+- arg: {name: device_config, default: "", description: "emulated device YAML (default: the scenario's, if any; none: ideal drives)"}
+- arg: {name: wearer_config, default: "", description: "wearer model YAML (default: the scenario's, if any; none: a rigid wearer)"}
+- arg: {name: wearer_seed, default: "0", description: "seed of the wearer's stride-to-stride variation (integer >= 0)"}
 - arg: {name: noise_q_std, default: "0.0", description: "std of Gaussian noise on the published actuated joint angles, rad"}
 - arg: {name: noise_qdot_std, default: "0.0", description: "std of Gaussian noise on the published actuated joint velocities, rad/s"}
 - arg: {name: noise_seed, default: "0", description: "seed of the measurement noise generator (integer >= 0)"}
@@ -38,6 +41,9 @@ launch:
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
     - {name: actuator_config, value: $(var actuator_config)}
+    - {name: device_config, value: $(var device_config)}
+    - {name: wearer_config, value: $(var wearer_config)}
+    - {name: wearer_seed, value: $(var wearer_seed)}
     - {name: noise_q_std, value: $(var noise_q_std)}
     - {name: noise_qdot_std, value: $(var noise_qdot_std)}
     - {name: noise_seed, value: $(var noise_seed)}
@@ -56,6 +62,9 @@ launch:
     - {name: body_mass, value: $(var body_mass)}
     - {name: body_height, value: $(var body_height)}
     - {name: actuator_config, value: $(var actuator_config)}
+    - {name: device_config, value: $(var device_config)}
+    - {name: wearer_config, value: $(var wearer_config)}
+    - {name: wearer_seed, value: $(var wearer_seed)}
     - {name: noise_q_std, value: $(var noise_q_std)}
     - {name: noise_qdot_std, value: $(var noise_qdot_std)}
     - {name: noise_seed, value: $(var noise_seed)}
@@ -245,5 +254,5 @@ launch:
     on_exit: shutdown
     param:
     - {name: output, value: $(var bag)}
-    - {name: custom_data, value: ["scenario=$(var scenario)", "controller=$(var controller)"]}
+    - {name: custom_data, value: ["scenario=$(var scenario)", "controller=$(var controller)", "gains_file=$(var gains_file)"]}
     - {name: use_sim_time, value: true}

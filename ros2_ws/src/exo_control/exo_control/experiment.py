@@ -88,6 +88,11 @@ class Experiment:
         Alternative YAML files (defaults: the scenario's).
     blend : str, optional
         Transient blend (``printed`` or ``smooth``); default from the gait YAML.
+    device_config, wearer_config : path or mapping, optional
+        The emulated device and the wearer (defaults: the scenario's, if it has them;
+        :func:`exo_sim.rig.build_rig`).
+    wearer_seed : int
+        Seed of the wearer's stride-to-stride variation (the simulator's ``wearer_seed``).
 
     """
 
@@ -95,7 +100,8 @@ class Experiment:
                  duration: float = DEFAULT_DURATION,
                  switch_at: Optional[float] = DEFAULT_SWITCH_AT, body_mass: float = 75.0,
                  body_height: float = 1.75, gains_path=None, actuator_config=None,
-                 gait_config=None, blend: Optional[str] = None, gain_overrides=None):
+                 gait_config=None, blend: Optional[str] = None, gain_overrides=None,
+                 device_config=None, wearer_config=None, wearer_seed: int = 0):
         from exo_control.laws import controller_names
         if controller not in controller_names():
             raise ExperimentError(f'--controller: unknown controller {controller!r}; '
@@ -125,16 +131,25 @@ class Experiment:
                                                  dt=self.dt, overrides=gain_overrides)
         except ValueError as exc:
             raise ExperimentError(str(exc)) from None
-        from exo_sim.plant import ExoPlant
+        from exo_sim.rig import build_rig
         ref0 = self.gait.evaluate(0.0)
         start = dict(zip(ACTUATED_JOINTS, ref0.position))
         start_v = dict(zip(ACTUATED_JOINTS, ref0.velocity))
+        if device_config is None:
+            device_config = self.scenario.device_path
+        if wearer_config is None:
+            wearer_config = self.scenario.wearer_path
+        if isinstance(wearer_seed, bool) or not isinstance(wearer_seed, int) or wearer_seed < 0:
+            raise ExperimentError(f'--wearer-seed: expected an integer >= 0, got '
+                                  f'{wearer_seed!r}')
         try:
-            self.plant = ExoPlant(body_mass=body_mass, body_height=body_height,
-                                  actuator_config=actuator_config, dt=self.dt,
-                                  initial_positions=start, initial_velocities=start_v)
+            self.rig = build_rig(body_mass=body_mass, body_height=body_height,
+                                 actuator_config=actuator_config, device_config=device_config,
+                                 wearer_config=wearer_config, wearer_seed=wearer_seed,
+                                 dt=self.dt, initial_positions=start, initial_velocities=start_v)
         except ValueError as exc:
             raise ExperimentError(str(exc)) from None
+        self.plant = self.rig.plant
 
     def close(self) -> None:
         """Release the physics engine."""
@@ -158,6 +173,8 @@ class Experiment:
         -------
         dict
             Joint -> array (steps, 11) of the step records (``exo_control.laws.FIELDS``).
+            The plant's true angles and velocities per step are kept in :attr:`true_q` and
+            :attr:`true_qdot` (arrays (steps, 12), ``ALL_JOINTS`` order).
 
         """
         from exo_gait.gait import stamp_to_time
@@ -168,17 +185,31 @@ class Experiment:
         records = {j: np.empty((self.steps, len(FIELDS))) for j in joints}
         rec_rows = [records[j] for j in joints]
         emit = None
+        rig = self.rig
         if writer is not None:
             emit = _BagEmitter(writer, {'scenario': self.scenario.name,
-                                        'controller': self.controller})
+                                        'controller': self.controller,
+                                        'gains_file': os.fspath(self.gains_path)},
+                               truth=rig.emulated, wearer=rig.wearer)
         plant, gait = self.plant, self.gait
+        sensing = rig.sensing
+        wearer = rig.wearer
+        self.true_q = true_q = np.empty((self.steps, len(ALL_JOINTS)))
+        self.true_qdot = true_qdot = np.empty((self.steps, len(ALL_JOINTS)))
         wall0 = time.perf_counter()
         report_every = progress_every or max(1, int(round(1.0 / self.dt)))
         for k in range(self.steps):
             stamp = k * STEP_NS
             state = plant.state()
+            true_q[k] = state.q
+            true_qdot[k] = state.qdot
             ref = gait.evaluate(stamp_to_time(stamp))
-            q, qdot = state.q, state.qdot
+            if sensing is None:
+                q, qdot = state.q, state.qdot
+            else:
+                q, qdot = sensing.apply(state.q, state.qdot)
+            if wearer is not None:
+                plant.prepare()   # the wearer's torques of this step, from the true state
             taus = []
             recs = []
             for i, ctrl in enumerate(ctrls):
@@ -189,7 +220,8 @@ class Experiment:
                 recs.append(rec)
                 taus.append(rec.tau)
             if emit is not None:
-                emit.step(stamp, state, joints, recs)
+                emit.step(stamp, state, q, qdot, joints, recs,
+                          plant.wearer_torque if wearer is not None else None)
             plant.step(taus)
             if progress is not None and (k + 1) % report_every == 0:
                 progress(k + 1, time.perf_counter() - wall0)
@@ -200,7 +232,7 @@ class Experiment:
 class _BagEmitter:
     """Writes one step's messages, the graph's topics and QoS, through the bag module."""
 
-    def __init__(self, writer, custom_data=None):
+    def __init__(self, writer, custom_data=None, *, truth: bool = False, wearer=None):
         from exo_bag import qos_profiles_yaml
         from exo_graph import contract
         from exo_graph import qos as graph_qos
@@ -208,6 +240,11 @@ class _BagEmitter:
         for key, value in (custom_data or {}).items():
             writer.set_custom_data(key, value)
         self._topics = [contract.CLOCK_TOPIC, contract.JOINT_STATES_TOPIC]
+        self._truth_topic = contract.TRUE_JOINT_STATES_TOPIC if truth else None
+        self._wearer_topic = contract.WEARER_TORQUE_TOPIC if wearer is not None else None
+        self._wearer_joints = tuple(wearer.joints) if wearer is not None else ()
+        self._wearer_index = [ALL_JOINTS.index(j) for j in self._wearer_joints]
+        self._topics += [t for t in (self._truth_topic, self._wearer_topic) if t]
         for j in ACTUATED_JOINTS:
             self._topics += [contract.effort_command_topic(j), contract.controller_state_topic(j)]
         for topic in self._topics:
@@ -225,12 +262,27 @@ class _BagEmitter:
         self._commands = [contract.effort_command_topic(j) for j in ACTUATED_JOINTS]
         self._states = [contract.controller_state_topic(j) for j in ACTUATED_JOINTS]
 
-    def step(self, stamp, state, joints, recs):
+    def step(self, stamp, state, q, qdot, joints, recs, wearer_torque=None):
+        """
+        Write step ``stamp``'s messages.
+
+        ``state`` is the plant's true state, ``q, qdot`` what the controllers read,
+        ``wearer_torque`` the wearer's torques (12, ``ALL_JOINTS`` order).
+        """
         w, m = self.writer, self._msgs
         w.write_message(self._clock_topic, m.clock_msg(stamp), stamp, stamp)
         w.write_message(self._states_topic,
-                        m.joint_state_msg(stamp, ALL_JOINTS, state.q, state.qdot, state.effort),
+                        m.joint_state_msg(stamp, ALL_JOINTS, q, qdot, state.effort),
                         stamp, stamp)
+        if self._truth_topic is not None:
+            w.write_message(self._truth_topic,
+                            m.joint_state_msg(stamp, ALL_JOINTS, state.q, state.qdot,
+                                              state.effort), stamp, stamp)
+        if self._wearer_topic is not None:
+            efforts = [wearer_torque[i] for i in self._wearer_index]
+            w.write_message(self._wearer_topic,
+                            m.joint_state_msg(stamp, self._wearer_joints, (), (), efforts),
+                            stamp, stamp)
         for joint, cmd_topic, st_topic, rec in zip(joints, self._commands, self._states, recs):
             w.write_message(cmd_topic, m.effort_command_msg(stamp, joint, rec.tau), stamp, stamp)
             w.write_message(st_topic, m.controller_state_msg(rec), stamp, stamp)
@@ -239,16 +291,26 @@ class _BagEmitter:
 def compute_metrics(exp: Experiment, records) -> dict:
     """Compute the run's metrics.json content."""
     from exo_control.laws import FIELDS
-    from exo_control.metrics import run_metrics
+    from exo_control.metrics import run_metrics, tde_error_metrics
     tau_max = {j: c.gains.tau_max for j, c in exp.controllers.items()}
     split = exp.steps if exp.switch_at is None else min(
         exp.steps, int(math.ceil(exp.switch_at / exp.dt - 1e-9)))
-    body = run_metrics(records, exp.dt, field_names=FIELDS, tau_max=tau_max, split=split)
+    column = {j: ALL_JOINTS.index(j) for j in records}
+    true_q = {j: exp.true_q[:, i] for j, i in column.items()} if exp.rig.emulated else None
+    body = run_metrics(records, exp.dt, field_names=FIELDS, tau_max=tau_max, split=split,
+                       true_q=true_q)
+    tde = tde_error_metrics(exp.controllers, records,
+                            {j: exp.true_qdot[:, i] for j, i in column.items()},
+                            field_names=FIELDS)
+    for joint, value in tde.items():
+        body['joints'][joint]['tde_error'] = value
     wall = getattr(exp, 'wall_s', float('nan'))
     return {
         'controller': exp.controller,
         'scenario': exp.scenario.name,
         'gains_file': os.fspath(exp.gains_path),
+        'device': exp.rig.device.source if exp.rig.device is not None else None,
+        'wearer': _wearer_source(exp.rig.wearer),
         'duration_s': exp.duration,
         'switch_at_s': exp.switch_at if exp.switch_at is not None else None,
         'steps': exp.steps,
@@ -260,6 +322,10 @@ def compute_metrics(exp: Experiment, records) -> dict:
     }
 
 
+def _wearer_source(wearer) -> Optional[str]:
+    return None if wearer is None else getattr(wearer.config, 'source', '<wearer>')
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='experiment',
@@ -268,7 +334,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument('--controller', default='mfanftsmc',
                         help='controller law: mfc, nftsmc, mfanftsmc (default) or tde2')
     parser.add_argument('--scenario', default=None,
-                        help='scenario: rehab (default) or paper (gait, drives and gains)')
+                        help='scenario: rehab (default), rehab_device, rehab_spastic or paper '
+                             '(gait, drives, device, wearer and gains)')
     parser.add_argument('--duration', type=float, default=DEFAULT_DURATION,
                         help='sim seconds (default 8)')
     parser.add_argument('--switch-at', type=float, default=DEFAULT_SWITCH_AT,
@@ -286,6 +353,12 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument('--actuators', default=None,
                         help="actuator/plant YAML (default: the scenario's)")
     parser.add_argument('--gait', default=None, help="gait YAML (default: the scenario's)")
+    parser.add_argument('--device', default=None,
+                        help="emulated device YAML (default: the scenario's, if any)")
+    parser.add_argument('--wearer', default=None,
+                        help="wearer model YAML (default: the scenario's, if any)")
+    parser.add_argument('--wearer-seed', type=int, default=0,
+                        help="seed of the wearer's stride-to-stride variation (default 0)")
     parser.add_argument('--blend', choices=('printed', 'smooth'), default=None,
                         help='transient blend of eq. (25) (default: the gait YAML)')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
@@ -319,7 +392,9 @@ def main(args=None) -> int:
         exp = Experiment(controller=ns.controller, scenario=ns.scenario, duration=ns.duration,
                          switch_at=None if ns.no_switch else ns.switch_at,
                          body_mass=ns.mass, body_height=ns.height, gains_path=ns.gains,
-                         actuator_config=ns.actuators, gait_config=ns.gait, blend=ns.blend)
+                         actuator_config=ns.actuators, gait_config=ns.gait, blend=ns.blend,
+                         device_config=ns.device, wearer_config=ns.wearer,
+                         wearer_seed=ns.wearer_seed)
     except ExperimentError as exc:
         print(f'experiment: error: {exc}', file=sys.stderr)
         return 2

@@ -572,6 +572,21 @@ class JointController(abc.ABC):
     def reset(self) -> None:
         """Forget the past: the next :meth:`step` is step k = 0."""
 
+    def lumped_term(self, qdot, qdot_next, tau):
+        """
+        Return the lumped term ``F`` the law's model needed at a step (for its TDE error).
+
+        The value of ``F`` that makes the law's model exact over the step, given the true
+        velocity at the step and at the next step and the torque the law chose (scalars or
+        numpy arrays alike). The TDE error of a step is this minus the recorded ``F_hat``.
+        None for a law without a time-delay estimate (the default).
+        """
+        return None
+
+    def lumped_torque_scale(self):
+        """Return the torque (N m) per unit of the lumped term, or None (no estimate)."""
+        return None
+
     @abc.abstractmethod
     def step(self, q_d: float, qdot_d: float, qddot_d: float, q: float,
              qdot: float) -> StepRecord:
@@ -599,7 +614,21 @@ class JointController(abc.ABC):
         """
 
 
-class MFC(JointController):
+class _FirstOrderModel:
+    """The TDE error bookkeeping of the first-order model ``dq/dt = F + alpha*tau``."""
+
+    __slots__ = ()
+
+    def lumped_term(self, qdot, qdot_next, tau):
+        """``qdot_next - alpha*tau``: the F with which ``tau`` gives the next velocity."""
+        return qdot_next - self._alpha * tau
+
+    def lumped_torque_scale(self):
+        """``1/alpha`` N m per rad/s of lumped term."""
+        return 1.0 / self._alpha
+
+
+class MFC(_FirstOrderModel, JointController):
     """TDE-iPI model-free controller (paper eq. 5 with the TDE of eq. 7)."""
 
     name = 'mfc'
@@ -643,7 +672,7 @@ class MFC(JointController):
         return StepRecord(q_d, qdot_d, q, qdot, e, x1, s, 0.0, F_hat, tau_unsat, tau)
 
 
-class _FirstOrderSliding(JointController):
+class _FirstOrderSliding(_FirstOrderModel, JointController):
     """Shared step of NFTSMC (constant E) and MFANFTSMC (adaptive E_hat)."""
 
     #: Whether E_hat adapts (class constant of the concrete laws).
@@ -796,6 +825,14 @@ class TDE2(JointController):
     def E_hat(self) -> float:
         """Adaptive gain the next step will use."""
         return self._E_hat
+
+    def lumped_term(self, qdot, qdot_next, tau):
+        """``(qdot_next - qdot)/T - tau/M_bar``: the F with which ``tau`` gives that change."""
+        return (qdot_next - qdot) * self._inv_dt - tau * self._inv_m
+
+    def lumped_torque_scale(self):
+        """``M_bar`` N m per rad/s^2 of lumped term."""
+        return self._m_bar
 
     @classmethod
     def startup_checks(cls, gains, joint_inertia=None, *, joint='the joint', context=''):

@@ -9,7 +9,12 @@ numbers from the same data:
   second (a chattering index: ``sum |tau_k - tau_{k-1}| / duration``), and the time spent at the
   torque limit;
 * per foot: max and RMS of the ankle position error per D-H axis (x lateral, y vertical,
-  z forward), ``FK(q) - FK(q_d)`` of the leg's five actuated joints.
+  z forward), ``FK(q) - FK(q_d)`` of the leg's five actuated joints;
+* per joint, when the plant's true state is known: the TDE estimation error
+  (:func:`tde_error_metrics`).
+
+When the controllers read something other than the true state (the emulated device's
+encoders; noise), the errors are taken from the true state (``true_q``).
 """
 
 from __future__ import annotations
@@ -106,10 +111,56 @@ def foot_metrics(err: np.ndarray) -> Dict[str, list]:
     }
 
 
+def tde_error_metrics(controllers: Mapping[str, object], records: Mapping[str, np.ndarray],
+                      true_qdot: Mapping[str, np.ndarray], *,
+                      field_names: Sequence[str]) -> Dict[str, Optional[Dict[str, float]]]:
+    """
+    Return the TDE estimation error per joint, as a torque: rms and max over the run.
+
+    For step k, the lumped term the law's model needed (``lumped_term`` of the controller:
+    from the true velocities of steps k and k+1 and the torque it chose) minus the estimate
+    ``F_hat`` it used, times ``lumped_torque_scale`` (N m per unit). The last step has no next
+    state and is left out.
+
+    Parameters
+    ----------
+    controllers : mapping
+        Joint -> the controller that ran (its gains: alpha or M_bar).
+    records : mapping
+        Joint -> step records (N, len(field_names)).
+    true_qdot : mapping
+        Joint -> the plant's true velocity per step (N,).
+    field_names : sequence of str
+        Names of the record columns (``exo_control.laws.FIELDS``).
+
+    Returns
+    -------
+    dict
+        Joint -> ``{"rms_Nm", "max_Nm"}``, or None for a law without an estimate.
+
+    """
+    col = {name: i for i, name in enumerate(field_names)}
+    out: Dict[str, Optional[Dict[str, float]]] = {}
+    for joint, rec in records.items():
+        ctrl = controllers[joint]
+        scale = ctrl.lumped_torque_scale()
+        rec = np.asarray(rec, dtype=float)
+        qdot = np.asarray(true_qdot[joint], dtype=float)[:len(rec)]
+        if scale is None or len(rec) < 2:
+            out[joint] = None
+            continue
+        needed = ctrl.lumped_term(qdot[:-1], qdot[1:], rec[:-1, col['tau']])
+        err = (needed - rec[:-1, col['F_hat']]) * scale
+        out[joint] = {'rms_Nm': float(np.sqrt(np.mean(err * err))),
+                      'max_Nm': float(np.max(np.abs(err)))}
+    return out
+
+
 def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
                 field_names: Sequence[str],
                 tau_max: Optional[Mapping[str, float]] = None, dh=None,
-                split: Optional[int] = None) -> dict:
+                split: Optional[int] = None,
+                true_q: Optional[Mapping[str, np.ndarray]] = None) -> dict:
     """
     Joint and foot metrics of a whole run.
 
@@ -127,6 +178,10 @@ def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
         Geometry (default: the package's ``dh.yaml``).
     split : int, optional
         Samples before the gait's switch (for ``time_at_limit_before_switch_s``).
+    true_q : mapping, optional
+        Joint -> the plant's true angle per step. When the controllers read something else
+        (a device's encoders, delayed; noise), the errors are those of the true state:
+        ``q_d - q_true``, and the feet from ``FK(q_true)``. Default: the recorded ``q``.
 
     Returns
     -------
@@ -137,10 +192,17 @@ def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
     """
     col = {name: i for i, name in enumerate(field_names)}
     joints = {}
+
+    def angle(joint, n=None):
+        rec = np.asarray(records[joint])
+        q = rec[:, col['q']] if true_q is None else np.asarray(true_q[joint], dtype=float)
+        return q[:len(rec) if n is None else n]
+
     for joint, rec in records.items():
         rec = np.asarray(rec, dtype=float)
         limit = None if tau_max is None else tau_max.get(joint)
-        joints[joint] = joint_metrics(rec[:, col['e']], rec[:, col['tau']], dt, limit, split)
+        e = rec[:, col['e']] if true_q is None else rec[:, col['q_d']] - angle(joint)
+        joints[joint] = joint_metrics(e, rec[:, col['tau']], dt, limit, split)
     feet = {}
     dh = dh if dh is not None else load_dh()
     for side in SIDES:
@@ -148,7 +210,7 @@ def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
         if not all(n in records for n in names):
             continue
         n = min(len(records[name]) for name in names)
-        q = np.column_stack([np.asarray(records[name])[:n, col['q']] for name in names])
+        q = np.column_stack([angle(name, n) for name in names])
         q_d = np.column_stack([np.asarray(records[name])[:n, col['q_d']] for name in names])
         feet[side] = foot_metrics(ankle_errors(q, q_d, dh[side]))
     return {'joints': joints, 'feet': feet}

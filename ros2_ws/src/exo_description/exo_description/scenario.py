@@ -10,6 +10,13 @@ scenario is a YAML file ``config/scenarios/<name>.yaml`` of this package::
     gait: {package: exo_gait, file: config/gait_rehab.yaml}
     actuators: {package: exo_sim, file: config/actuators_rehab.yaml}
     gains: tuned        # or: table3
+    device: {package: exo_sim, file: config/device_rehab.yaml}    # optional
+    wearer: {package: exo_sim, file: config/wearer_spastic.yaml}  # optional
+
+``device`` (optional) is the emulated device between the laws and the leg (encoder, drive
+velocity, bus delay, current loop, stick-slip friction; :mod:`exo_sim.device`); ``wearer``
+(optional) the wearer's passive joint moments and stretch reflex (:mod:`exo_sim.wearer`).
+Without them the drives are ideal and the wearer is rigid mass.
 
 ``gains: table3`` means the paper's Table 3 (``exo_control/config/controllers.yaml``) for
 every law; ``gains: tuned`` means each law's tuned gains,
@@ -38,6 +45,7 @@ DEFAULT_SCENARIO = 'rehab'
 #: What a scenario's ``gains`` entry may say.
 GAIN_SETS = ('table3', 'tuned')
 _KEYS = ('version', 'name', 'description', 'gait', 'actuators', 'gains')
+_OPTIONAL_KEYS = ('device', 'wearer')
 _VERSION = 1
 
 
@@ -111,6 +119,8 @@ class Scenario:
         ``table3`` or ``tuned``.
     path : pathlib.Path
         The scenario file.
+    device_path, wearer_path : pathlib.Path or None
+        The device YAML and the wearer YAML (exo_sim's formats), when the scenario has them.
 
     """
 
@@ -120,6 +130,8 @@ class Scenario:
     actuators_path: Path
     gain_set: str
     path: Path
+    device_path: Optional[Path] = None
+    wearer_path: Optional[Path] = None
 
     def gains_path(self, law: str) -> Path:
         """
@@ -183,10 +195,10 @@ def load_scenario(name: Optional[str] = None) -> Scenario:
         doc = read_yaml_mapping(path)
     except ValueError as exc:
         raise ScenarioError(f'scenario file: {exc}') from None
-    unknown = [k for k in doc if k not in _KEYS]
+    unknown = [k for k in doc if k not in _KEYS + _OPTIONAL_KEYS]
     if unknown:
         raise ScenarioError(f'scenario file {path}: unknown key {unknown[0]!r} (known: '
-                            f'{", ".join(_KEYS)})')
+                            f'{", ".join(_KEYS + _OPTIONAL_KEYS)})')
     missing = [k for k in _KEYS if k not in doc]
     if missing:
         raise ScenarioError(f'scenario file {path}: missing key {missing[0]!r}')
@@ -204,4 +216,8 @@ def load_scenario(name: Optional[str] = None) -> Scenario:
     return Scenario(name=doc['name'], description=' '.join(doc['description'].split()),
                     gait_path=_file_entry(path, 'gait', doc['gait']),
                     actuators_path=_file_entry(path, 'actuators', doc['actuators']),
-                    gain_set=doc['gains'], path=path)
+                    gain_set=doc['gains'], path=path,
+                    device_path=(_file_entry(path, 'device', doc['device'])
+                                 if 'device' in doc else None),
+                    wearer_path=(_file_entry(path, 'wearer', doc['wearer'])
+                                 if 'wearer' in doc else None))

@@ -13,6 +13,10 @@ REFERENCE_TOPIC = '/gait/reference'
 INTENTION_TOPIC = '/gait/intention'
 MODE_TOPIC = '/gait/mode'
 SIM_STATUS_TOPIC = '/sim/status'
+#: The plant's true state (published when the controllers read something else: a device).
+TRUE_JOINT_STATES_TOPIC = '/sim/true_joint_states'
+#: The wearer's torque on each joint (published when the scenario has a wearer).
+WEARER_TORQUE_TOPIC = '/wearer/torque'
 
 CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
 JOINT_STATES_TYPE = 'sensor_msgs/msg/JointState'
@@ -22,6 +26,8 @@ REFERENCE_TYPE = 'trajectory_msgs/msg/JointTrajectory'
 INTENTION_TYPE = 'std_msgs/msg/String'
 MODE_TYPE = 'std_msgs/msg/String'
 SIM_STATUS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
+TRUE_JOINT_STATES_TYPE = 'sensor_msgs/msg/JointState'
+WEARER_TORQUE_TYPE = 'sensor_msgs/msg/JointState'
 
 #: One simulation step (sample time T = 1 ms), in nanoseconds of sim time.
 STEP_NS = 1_000_000

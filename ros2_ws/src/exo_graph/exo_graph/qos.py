@@ -15,7 +15,9 @@ from exo_description.model import ACTUATED_JOINTS
 from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, controller_state_topic,
                                 CONTROLLER_STATE_TYPE, effort_command_topic, EFFORT_COMMAND_TYPE,
                                 JOINT_STATES_TOPIC, JOINT_STATES_TYPE, MODE_TOPIC, MODE_TYPE,
-                                REFERENCE_TOPIC, REFERENCE_TYPE, STEPPING_MODES)
+                                REFERENCE_TOPIC, REFERENCE_TYPE, STEPPING_MODES,
+                                TRUE_JOINT_STATES_TOPIC, TRUE_JOINT_STATES_TYPE,
+                                WEARER_TORQUE_TOPIC, WEARER_TORQUE_TYPE)
 
 #: History depth of the per-step topics (1 s at 1 kHz).
 STEP_HISTORY = 1000
@@ -53,6 +55,9 @@ MODE_QOS = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
 INTENTION_QOS = _reliable(10)
 #: /sim/status: the simulator's counters (realtime mode), latched.
 SIM_STATUS_QOS = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
+#: /sim/true_joint_states and /wearer/torque: per-step ground truth, for the recorder.
+TRUE_JOINT_STATES_QOS = _reliable(STEP_HISTORY, DurabilityPolicy.TRANSIENT_LOCAL)
+WEARER_TORQUE_QOS = _reliable(STEP_HISTORY, DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 # Realtime mode: the latest sample wins. A best-effort keep-last-1 writer and reader never
@@ -94,6 +99,8 @@ GRAPH_TOPICS = {
     JOINT_STATES_TOPIC: (JOINT_STATES_TYPE, JOINT_STATES_QOS),
     REFERENCE_TOPIC: (REFERENCE_TYPE, REFERENCE_QOS),
     MODE_TOPIC: (MODE_TYPE, MODE_QOS),
+    TRUE_JOINT_STATES_TOPIC: (TRUE_JOINT_STATES_TYPE, TRUE_JOINT_STATES_QOS),
+    WEARER_TORQUE_TOPIC: (WEARER_TORQUE_TYPE, WEARER_TORQUE_QOS),
     **{effort_command_topic(j): (EFFORT_COMMAND_TYPE, EFFORT_COMMAND_QOS)
        for j in ACTUATED_JOINTS},
     **{controller_state_topic(j): (CONTROLLER_STATE_TYPE, CONTROLLER_STATE_QOS)

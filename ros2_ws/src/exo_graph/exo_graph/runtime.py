@@ -60,7 +60,7 @@ def declare_scenario(node, what: str):
 
     from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
     node.declare_parameter('scenario', DEFAULT_SCENARIO, ParameterDescriptor(
-        description=f'scenario (rehab | paper): {what}'))
+        description=f'scenario (rehab | rehab_device | rehab_spastic | paper): {what}'))
     try:
         return load_scenario(node.get_parameter('scenario').value)
     except ValueError as exc:

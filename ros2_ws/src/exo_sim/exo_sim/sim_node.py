@@ -40,6 +40,14 @@ Gaussian noise to the actuated joints' position and velocity in the published ``
 only (the plant's true state is unchanged), from a generator seeded by ``noise_seed``
 (:mod:`exo_sim.noise`), so lockstep runs stay deterministic.
 
+The device and the wearer (``device_config``, ``wearer_config``: the scenario's by default,
+``none`` for none; ``wearer_seed``): the plant is built by :func:`exo_sim.rig.build_rig`, the
+same rig as the in-process experiment's. With a device the controllers read what the drives
+report (:class:`exo_sim.device.DriveSensing`) on ``/joint_states``; whenever they read
+something other than the truth (device or noise), the plant's true state is published on
+``/sim/true_joint_states`` with the same stamp. With a wearer, the wearer's torques of each step
+go on ``/wearer/torque`` (``sensor_msgs/JointState``, efforts only).
+
 With ``duration`` > 0 (sim s) the node exits 0 after that many steps (the launch file then shuts
 the graph down); 3 for a realtime run that was not under control; 1 for a lockstep stall or a
 start-up that did not complete within ``start_timeout`` (the log names what was missing).
@@ -79,7 +87,7 @@ from exo_graph.contract import STEP_NS, STEPPING_MODES as MODES
 from exo_graph.runtime import (all_acknowledged, declare_realtime, declare_scenario,
                                log_outcome, missing_controllers, ProcessExit, run_nodes)
 from exo_graph.throttle import shorten, Throttle
-from exo_sim.messages import JOINT_STATES_FRAME, time_msg
+from exo_sim.messages import joint_state_msg, JOINT_STATES_FRAME, time_msg
 from exo_sim.noise import MeasurementNoise
 from exo_sim.stepping import (BudgetFigures, CpuBudget, LockstepStepper, Offer,
                               RealtimeStepper, SlowStep, Stall, WakeLead)
@@ -247,6 +255,25 @@ class SimNode(Node):
         self.noise = MeasurementNoise(ALL_JOINTS, ACTUATED_JOINTS, q_std=noise_q,
                                       qdot_std=noise_qdot,
                                       seed=self.get_parameter('noise_seed').value)
+        self.device, self.wearer_config = self._declare_rig()
+        self.declare_parameter('wearer_seed', 0, d(
+            description="seed of the wearer's stride-to-stride variation", dynamic_typing=True))
+        self.wearer_seed = self.get_parameter('wearer_seed').value
+        if isinstance(self.wearer_seed, bool) or not isinstance(self.wearer_seed, int) \
+                or self.wearer_seed < 0:
+            raise ValueError(f'parameter wearer_seed: expected an integer >= 0, got '
+                             f'{self.wearer_seed!r}')
+        sensing = None
+        if self.device is not None:
+            from exo_sim.device import DriveSensing
+            sensing = DriveSensing(self.device, dt=STEP_NS / 1e9, joints=ALL_JOINTS)
+        #: what the controllers read: the drives' measurement, then the noise
+        measurement = None
+        if sensing is not None or self.noise.active:
+            from exo_sim.rig import Measurement
+            measurement = Measurement(sensing, self.noise if self.noise.active else None)
+        #: whether /sim/true_joint_states is published (the controllers read something else)
+        self.publish_truth = measurement is not None
 
         self.total_steps = int(round(self.duration * 1e9 / STEP_NS)) if self.duration else 0
         from exo_sim.actuators import load_actuator_config
@@ -258,11 +285,11 @@ class SimNode(Node):
         # the mode is chosen once: its stepper (exo_sim.stepping) and its graph-side driver
         if self.mode == 'lockstep':
             self._mode = _Lockstep(self, LockstepStepper(
-                self.expected, self.noise, total_steps=self.total_steps,
+                self.expected, measurement, total_steps=self.total_steps,
                 step_timeout=self.step_timeout, stall_limit=self.stall_limit, limits=limits))
         else:
             self._mode = _Realtime(self, RealtimeStepper(
-                self.expected, self.noise, command_timeout_ns=int(self.command_timeout * 1e9),
+                self.expected, measurement, command_timeout_ns=int(self.command_timeout * 1e9),
                 total_steps=self.total_steps, limits=limits))
         self.stepper = self._mode.stepper
         self.plant = None
@@ -276,6 +303,14 @@ class SimNode(Node):
                                                graph_qos.joint_states_qos(self.mode))
         self.status_pub = self.create_publisher(DiagnosticArray, contract.SIM_STATUS_TOPIC,
                                                 graph_qos.SIM_STATUS_QOS)
+        #: the plant's true state, when the controllers read something else (device, noise)
+        self.truth_pub = self.create_publisher(
+            JointState, contract.TRUE_JOINT_STATES_TOPIC,
+            graph_qos.TRUE_JOINT_STATES_QOS) if self.publish_truth else None
+        #: the wearer's torques, when the scenario has a wearer
+        self.wearer_pub = self.create_publisher(
+            JointState, contract.WEARER_TORQUE_TOPIC,
+            graph_qos.WEARER_TORQUE_QOS) if self.wearer_config is not None else None
         command_qos = graph_qos.effort_command_qos(self.mode)
         #: realtime: the commands, taken by the stepping thread itself (no executor callbacks)
         self.intake: Optional[CommandIntake] = None
@@ -343,9 +378,14 @@ class SimNode(Node):
 
         A recorder subscribes to a topic once it sees a publisher; a per-step topic keeps 1 s
         of transient-local history, so a recorder that subscribed later than that after step 0
-        would miss the first steps: step 0 waits until it records every per-step topic.
+        would miss the first steps: step 0 waits until it records every per-step topic. The
+        reference keeps only its last few chunks (transient-local, depth 8): on a loaded
+        machine a recorder that subscribed to it some 0.1 s of sim time after step 0 lost the
+        chunk covering t = 0, so step 0 waits for that subscription too.
         """
-        topics = [contract.CLOCK_TOPIC]
+        topics = [contract.CLOCK_TOPIC, contract.REFERENCE_TOPIC]
+        topics += [contract.TRUE_JOINT_STATES_TOPIC] if self.truth_pub is not None else []
+        topics += [contract.WEARER_TORQUE_TOPIC] if self.wearer_pub is not None else []
         for joint in self.expected:
             topics += [contract.effort_command_topic(joint),
                        contract.controller_state_topic(joint)]
@@ -353,16 +393,55 @@ class SimNode(Node):
                 if not any(i.node_name == contract.RECORDER_NODE
                            for i in self.get_subscriptions_info_by_topic(topic))]
 
+    def _declare_rig(self):
+        """
+        Declare ``device_config`` and ``wearer_config`` and load them (the scenario's by default).
+
+        Returns the device (:class:`exo_sim.device.DeviceConfig`) and the wearer's
+        configuration, each None when there is none (``none``: none even if the scenario has
+        one). A bad file ends the start-up with a one-line error naming the parameter.
+        """
+        d = ParameterDescriptor
+        self.declare_parameter('device_config', '', d(
+            description="emulated device YAML (default: the scenario's, if any; none: ideal "
+                        'drives)'))
+        self.declare_parameter('wearer_config', '', d(
+            description="wearer model YAML (default: the scenario's, if any; none: a rigid "
+                        'wearer)'))
+        out = []
+        for name, default, load in (
+                ('device_config', self.scenario.device_path, 'exo_sim.device:load_device_config'),
+                ('wearer_config', self.scenario.wearer_path,
+                 'exo_sim.wearer:load_wearer_config')):
+            value = self.get_parameter(name).value
+            source = None if value == 'none' else (value or default)
+            if source is None:
+                out.append(None)
+                continue
+            module, func = load.split(':')
+            import importlib
+            try:
+                out.append(getattr(importlib.import_module(module), func)(str(source)))
+            except ValueError as exc:
+                text = str(exc)
+                text = text[len(name) + 2:] if text.startswith(f'{name}: ') else text
+                raise ValueError(f'parameter {name}: {text}') from None
+        return tuple(out)
+
     def _start(self) -> None:
-        from exo_sim.plant import ExoPlant
+        from exo_sim.rig import build_rig
         chunk = self.first_chunk
         pos = vel = None
         if self.initial_state == 'reference':
             pos = dict(zip(chunk.joint_names, chunk.positions[0]))
             vel = dict(zip(chunk.joint_names, chunk.velocities[0]))
-        self.plant = ExoPlant(body_mass=self.body_mass, body_height=self.body_height,
-                              actuator_config=self.actuator_config, dt=STEP_NS / 1e9,
-                              initial_positions=pos, initial_velocities=vel)
+        self.rig = build_rig(body_mass=self.body_mass, body_height=self.body_height,
+                             actuator_config=self.actuator_config, device_config=self.device,
+                             wearer_config=self.wearer_config, wearer_seed=self.wearer_seed,
+                             dt=STEP_NS / 1e9, initial_positions=pos, initial_velocities=vel)
+        self.plant = self.rig.plant
+        if self.rig.wearer is not None:
+            self._wearer_index = [ALL_JOINTS.index(j) for j in self.rig.wearer.joints]
         self.started = True
         self.get_logger().info('discovery complete: simulation starts')
         self._mode.start(self.plant)
@@ -398,9 +477,18 @@ class SimNode(Node):
         obs = self.stepper.observe()
         self.state_pub.publish(self._state_codec.encode(obs.stamp_ns, obs.q, obs.qdot,
                                                         obs.effort))
+        if self.truth_pub is not None:
+            true = self.plant.state()
+            self.truth_pub.publish(self._state_codec.encode(obs.stamp_ns, true.q, true.qdot,
+                                                            true.effort))
         if self.stepper.k % self.clock_every == 0:
             self.clock_pub.publish(encode_clock(obs.stamp_ns))
         self.plant.prepare()
+        if self.wearer_pub is not None:
+            torque = self.plant.wearer_torque
+            self.wearer_pub.publish(joint_state_msg(
+                obs.stamp_ns, self.rig.wearer.joints, (), (),
+                [torque[i] for i in self._wearer_index]))
 
     def warn(self, cause: str, text: str) -> None:
         """Log a per-message warning, at most once per second per ``cause``."""
@@ -548,7 +636,8 @@ class SimNode(Node):
         the writer's next heartbeat; exiting before would lose what it has not received. Asked
         without waiting (the linger timer asks again), so the executor keeps running.
         """
-        return all_acknowledged((self.state_pub, self.clock_pub), 0.0)
+        return all_acknowledged([p for p in (self.state_pub, self.clock_pub, self.truth_pub,
+                                             self.wearer_pub) if p is not None], 0.0)
 
     def request_exit(self, code: int) -> None:
         """End the process with ``code`` (after the executor's current callback)."""
