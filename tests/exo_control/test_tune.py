@@ -26,13 +26,16 @@ def _metrics(feet, limit, tv, err=None):
 
 
 def test_objective_terms_are_the_metrics_maxima_and_sums():
-    m = _metrics({'left': [0.9, 0.004, 0.011], 'right': [0.5, 0.013, 0.002]},
+    m = _metrics({'left': [0.009, 0.004, 0.011], 'right': [0.005, 0.013, 0.002]},
                  limit=[0.0] * 9 + [0.25], tv=[100.0] * 5 + [300.0] * 5,
                  err=[0.001] * 4 + [0.03] + [0.002] * 5)
     terms = tune.objective_terms(m)
-    # x (index 0) is not part of the ankle error: max over y, z of both feet
+    # the ankle error: max over x, y and z of both feet
     assert terms == {'max_ankle_error_m': 0.013, 'limit_time_s': 0.25, 'tau_tv_per_s': 200.0,
                      'max_joint_error_rad': 0.03}
+    # the lateral axis (x, index 0) counts as much as the others
+    m['feet']['left']['max_abs_m'][0] = 0.02
+    assert tune.objective_terms(m)['max_ankle_error_m'] == 0.02
     # 1000 * 0.013 + 20 * 0.25 + 0.002 * 200 + 100 * 0.03 = 13 + 5 + 0.4 + 3
     assert tune.objective_value(**terms) == pytest.approx(21.4, abs=1e-12)
 
@@ -174,9 +177,13 @@ _VALUE_COLUMNS = ('objective', 'max_ankle_error_m', 'limit_time_s', 'tau_tv_per_
                   'max_joint_error_rad')
 
 
-def _tune_args(law):
+#: The scenarios whose tuned gains the tests re-run (the paper scenario's: the study's).
+TUNED_SCENARIOS = ('rehab', 'rehab_device', 'rehab_spastic')
+
+
+def _tune_args(scenario, law):
     """The committed tune's command line (its gains file's header), without ``--out DIR``."""
-    header = tuned_gains_path('rehab', law).read_text().splitlines()[:3]
+    header = tuned_gains_path(scenario, law).read_text().splitlines()[:3]
     command = next(line for line in header if line.startswith('# Command: '))
     args = command.split('ros2 run exo_control tune ', 1)[1].split()
     assert args[-2:] == ['--out', 'DIR']
@@ -195,8 +202,9 @@ def _well_conditioned(row):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize('scenario', TUNED_SCENARIOS)
 @pytest.mark.parametrize('law', LAWS)
-def test_committed_tune_draws_the_same_first_trials(tmp_path, law):
+def test_committed_tune_draws_the_same_first_trials(tmp_path, scenario, law):
     """
     Re-run the first 2 trials of the committed rehab tune (full 8 s runs).
 
@@ -205,16 +213,19 @@ def test_committed_tune_draws_the_same_first_trials(tmp_path, law):
     and values must agree within REPRODUCE_RTOL; a trial near instability is compared by its
     parameters only.
     """
-    args = _tune_args(law)
+    args = _tune_args(scenario, law)
     seed = args[args.index('--seed') + 1]
     start = args[args.index('--start') + 1]
-    assert start == 'table3'
-    code = tune.main(['--controller', law, '--scenario', 'rehab', '--trials', '2', '--seed', seed,
-                      '--start', start, '--workers', '1', '--out', str(tmp_path / 'out'),
+    # the same budget for every law: 150 trials, one worker (a reproducible order)
+    assert args[args.index('--trials') + 1] == '150' and args[args.index('--workers') + 1] == '1'
+    assert start == ('table3' if scenario == 'rehab' else 'tuned:rehab')
+    assert args[args.index('--scenario') + 1] == scenario
+    code = tune.main(['--controller', law, '--scenario', scenario, '--trials', '2', '--seed',
+                      seed, '--start', start, '--workers', '1', '--out', str(tmp_path / 'out'),
                       '--quiet'])
     assert code == 0 or code == 1  # 1: no trial succeeded among the first two (allowed)
     fresh = _rows(tmp_path / 'out' / 'trials.csv')
-    old = _rows(tuned_gains_path('rehab', law).with_suffix('.trials.csv'))[:2]
+    old = _rows(tuned_gains_path(scenario, law).with_suffix('.trials.csv'))[:2]
     params = tune.parameter_names(law)
     assert [[r[p] for p in params] for r in fresh] == [[r[p] for p in params] for r in old]
     assert [r['trial'] for r in fresh] == [r['trial'] for r in old]
@@ -228,8 +239,9 @@ def test_committed_tune_draws_the_same_first_trials(tmp_path, law):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize('scenario', TUNED_SCENARIOS)
 @pytest.mark.parametrize('law', LAWS)
-def test_committed_tuned_gains_reproduce_their_best_objective(law):
+def test_committed_tuned_gains_reproduce_their_best_objective(scenario, law):
     """
     The committed gains file, run again, gives the objective its header and trials.csv state.
 
@@ -243,15 +255,15 @@ def test_committed_tuned_gains_reproduce_their_best_objective(law):
     assert blas_core() == PINNED_CORE, (
         f'OpenBLAS computes with {blas_core()} kernels here, not the pinned {PINNED_CORE}: run '
         'the tests through scripts/test.sh (env.sh sets OPENBLAS_CORETYPE)')
-    path = tuned_gains_path('rehab', law)
+    path = tuned_gains_path(scenario, law)
     header = '\n'.join(path.read_text().splitlines()[:3])
     rows = _rows(path.with_suffix('.trials.csv'))
     best = min((r for r in rows if r['status'] == 'ok'), key=lambda r: float(r['objective']))
     assert f"best trial {best['trial']}: objective {float(best['objective']):.6g}" in header
-    args = _tune_args(law)
+    args = _tune_args(scenario, law)
     duration = float(args[args.index('--duration') + 1]) if '--duration' in args else 8.0
     switch_at = float(args[args.index('--switch-at') + 1]) if '--switch-at' in args else 4.0
-    with Experiment(controller=law, scenario='rehab', duration=duration, switch_at=switch_at,
+    with Experiment(controller=law, scenario=scenario, duration=duration, switch_at=switch_at,
                     gains_path=path) as exp:
         metrics = compute_metrics(exp, exp.run())
     terms = tune.objective_terms(metrics)

@@ -20,8 +20,11 @@ Objective (the same for every law; lower is better, in millimetre-equivalents)::
     objective = 1000 * max_ankle_error_m + 20 * limit_time_s + 0.002 * tau_tv_per_s
                 + 100 * max_joint_error_rad
 
-* ``max_ankle_error_m``: the maximum over both feet of the D-H y and z entries of
-  ``feet.<side>.max_abs_m`` of the experiment's metrics (exactly what ``experiment`` writes);
+* ``max_ankle_error_m``: the maximum over both feet and the three D-H axes (x lateral, y
+  vertical, z forward) of ``feet.<side>.max_abs_m`` of the experiment's metrics (exactly what
+  ``experiment`` writes; of the plant's true state when the scenario has a device). The x axis
+  counts too: with y and z alone, a tune left NFTSMC a +-6 mm lateral limit cycle at the hip
+  A/A that the objective could not see;
 * ``limit_time_s``: seconds at the torque limit, summed over the 10 joints (|tau| >= 99.9 %
   of tau_max): 1 ms at the limit costs 0.02 mm;
 * ``tau_tv_per_s``: the torque's total variation per second, averaged over the 10 joints
@@ -101,8 +104,7 @@ def objective_value(max_ankle_error_m: float, limit_time_s: float, tau_tv_per_s:
 
 def objective_terms(metrics: Mapping) -> Dict[str, float]:
     """Return the objective's terms from an experiment's metrics (``compute_metrics``)."""
-    err = max(max(foot['max_abs_m'][1], foot['max_abs_m'][2])
-              for foot in metrics['feet'].values())
+    err = max(max(foot['max_abs_m']) for foot in metrics['feet'].values())
     joints = metrics['joints'].values()
     limit = sum(j.get('time_at_limit_s', 0.0) for j in joints)
     tv = sum(j['tau_tv_per_s'] for j in joints) / len(metrics['joints'])
@@ -316,8 +318,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--switch-at', type=float, default=4.0, metavar='TS',
                    help='slow-to-fast switch of each trial, sim s (default 4)')
     p.add_argument('--start', default=None, metavar='FILE',
-                   help="gains file of trial 0 and of every gain not searched, or 'table3' for "
-                        "the paper's Table 3 (default: the scenario's gains of the law, or "
+                   help="gains file of trial 0 and of every gain not searched; 'table3' for "
+                        "the paper's Table 3; 'tuned:SCENARIO' for the law's tuned gains of "
+                        "another scenario (default: the scenario's gains of the law, or "
                         'Table 3 when it has none)')
     p.add_argument('--quiet', action='store_true', help='no progress lines')
     return p
@@ -330,7 +333,8 @@ def _say(text: str) -> None:
 def _resolve(ns) -> dict:
     from exo_control.gains import GainsError, load_gains
     from exo_control.laws import controller_names, search_space
-    from exo_description.scenario import ScenarioError, load_scenario, table3_gains_path
+    from exo_description.scenario import (ScenarioError, load_scenario, table3_gains_path,
+                                          tuned_gains_path)
     if ns.controller not in controller_names():
         raise TuneError(f'--controller: unknown law {ns.controller!r} (known: '
                         f'{", ".join(controller_names())})')
@@ -350,6 +354,16 @@ def _resolve(ns) -> dict:
         raise TuneError(f'--switch-at: must be >= 0, got {ns.switch_at}')
     if ns.start == 'table3':
         start = table3_gains_path()
+    elif ns.start is not None and ns.start.startswith('tuned:'):
+        other = ns.start.split(':', 1)[1]
+        try:
+            load_scenario(other)
+        except ScenarioError as exc:
+            raise TuneError(f'--start: {exc}') from None
+        start = tuned_gains_path(other, ns.controller)
+        if not start.is_file():
+            raise TuneError(f'--start: scenario {other} has no tuned gains of '
+                            f'{ns.controller} ({start} is missing)')
     elif ns.start is not None:
         start = Path(ns.start)
         if not start.is_file():
@@ -364,7 +378,11 @@ def _resolve(ns) -> dict:
         base_doc = read_gains_doc(start)
     except GainsError as exc:
         raise TuneError(f'--start: {exc}') from None
-    return {'scenario': scenario, 'start': Path(start).resolve(), 'table': table,
+    start = Path(start).resolve()
+    label = start.name
+    if start.parent.parent.name == 'tuned':   # a tuned file: name its scenario too
+        label = f'tuned/{start.parent.name}/{start.name}'
+    return {'scenario': scenario, 'start': start, 'start_label': label, 'table': table,
             'base_doc': base_doc}
 
 
@@ -596,12 +614,12 @@ def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> 
             f'{best.user_attrs["limit_time_s"]:.3f} s at the torque limit, '
             f'torque TV {best.user_attrs["tau_tv_per_s"]:.4g} N m/s per joint, largest joint '
             f'error {best.user_attrs["max_joint_error_rad"]:.4g} rad).',
-            'Objective: 1000 * max ankle error (m, both feet, D-H y and z) + 20 * seconds at '
-            'the torque limit (all joints) + 0.002 * torque TV (N m/s, joint mean) + 100 * '
+            'Objective: 1000 * max ankle error (m, both feet, D-H x, y and z) + 20 * seconds '
+            'at the torque limit (all joints) + 0.002 * torque TV (N m/s, joint mean) + 100 * '
             f'largest joint error (rad); 8 s run with the switch at {ns.switch_at:g} s.'
             if ns.duration == 8.0 else
             f'Objective as above over a {ns.duration:g} s run.',
-            f'Start gains (trial 0 and every gain not searched): {resolved["start"].name}.',
+            f'Start gains (trial 0 and every gain not searched): {resolved["start_label"]}.',
             f'Numerics: {_numerics(trials)}.',
             f'Written {datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}.',
         ])

@@ -1,9 +1,10 @@
 # Gains of mfc for the rehab scenario, found by the gain tuner (exo_control.tune).
-# Command: ros2 run exo_control tune --controller mfc --scenario rehab --trials 150 --seed 1 --workers 2 --start table3 --out DIR
-# Seed 1, 150 trials; best trial 135: objective 15.8509 (max ankle error 8.980 mm, 0.093 s at the torque limit, torque TV 253.6 N m/s per joint, largest joint error 0.04504 rad).
-# Objective: 1000 * max ankle error (m, both feet, D-H y and z) + 20 * seconds at the torque limit (all joints) + 0.002 * torque TV (N m/s, joint mean) + 100 * largest joint error (rad); 8 s run with the switch at 4 s.
+# Command: ros2 run exo_control tune --controller mfc --scenario rehab --trials 150 --seed 1 --workers 1 --start table3 --out DIR
+# Seed 1, 150 trials; best trial 113: objective 8.97292 (max ankle error 5.465 mm, 0.064 s at the torque limit, torque TV 298 N m/s per joint, largest joint error 0.01632 rad).
+# Objective: 1000 * max ankle error (m, both feet, D-H x, y and z) + 20 * seconds at the torque limit (all joints) + 0.002 * torque TV (N m/s, joint mean) + 100 * largest joint error (rad); 8 s run with the switch at 4 s.
 # Start gains (trial 0 and every gain not searched): controllers.yaml.
-# Written 2026-12-15 03:21 UTC.
+# Numerics: BLAS: OpenBLAS Haswell kernels (pinned: the same digits on every AVX2 CPU).
+# Written 2026-12-19 23:48 UTC.
 version: 1
 defaults:
   p: 5
@@ -26,7 +27,7 @@ columns:
     sigma2: 15.0
     tau_max: 120.0
     tde2: {m_bar: 0.5}
-    mfc: {alpha: 0.005861174190055551, Kp: 0.05218834553133256, Ki: 0.8735072355977377}
+    mfc: {alpha: 0.04555134230022069, Kp: 1.7837050507527745, Ki: 72.64059287757007}
   hip_ei:
     alpha: 1.0
     Kp: 20.0
@@ -35,7 +36,7 @@ columns:
     sigma2: 10.0
     tau_max: 120.0
     tde2: {m_bar: 0.2}
-    mfc: {alpha: 0.13571143119461346, Kp: 14.076528227578287, Ki: 0.3695652240976487}
+    mfc: {alpha: 2.2941848917585186, Kp: 7.196780416118468, Ki: 16.765865996868047}
   hip_fe:
     alpha: 1.0
     Kp: 15.0
@@ -44,7 +45,7 @@ columns:
     sigma2: 40.0
     tau_max: 120.0
     tde2: {m_bar: 0.5}
-    mfc: {alpha: 0.05452465864424979, Kp: 5.99422752347628, Ki: 4.905934839041166}
+    mfc: {alpha: 0.028009094382040283, Kp: 0.34214635048277936, Ki: 15.863856067105399}
   knee_fe:
     alpha: 1.0
     Kp: 10.0
@@ -53,7 +54,7 @@ columns:
     sigma2: 20.0
     tau_max: 120.0
     tde2: {m_bar: 0.2}
-    mfc: {alpha: 0.697080840386549, Kp: 1.5670070874000859, Ki: 0.0038516190103767417}
+    mfc: {alpha: 0.2942591074921266, Kp: 0.07536784741356682, Ki: 0.04696511437477639}
   ankle_fe:
     alpha: 10.0
     Kp: 50.0
@@ -62,7 +63,7 @@ columns:
     sigma2: 50.0
     tau_max: 80.0
     tde2: {m_bar: 0.05}
-    mfc: {alpha: 7.19869598648789, Kp: 6.300589276279716, Ki: 0.0069561368779166724}
+    mfc: {alpha: 2.957728143927806, Kp: 15.405227271408103, Ki: 0.0019089147323808596}
 joints:
   left_hip_aa: {}
   left_hip_ei: {}

@@ -1,10 +1,10 @@
 # Gains of tde2 for the rehab scenario, found by the gain tuner (exo_control.tune).
 # Command: ros2 run exo_control tune --controller tde2 --scenario rehab --trials 150 --seed 1 --workers 1 --start table3 --out DIR
-# Seed 1, 150 trials; best trial 143: objective 9.67611 (max ankle error 5.658 mm, 0.034 s at the torque limit, torque TV 1285 N m/s per joint, largest joint error 0.00768 rad).
-# Objective: 1000 * max ankle error (m, both feet, D-H y and z) + 20 * seconds at the torque limit (all joints) + 0.002 * torque TV (N m/s, joint mean) + 100 * largest joint error (rad); 8 s run with the switch at 4 s.
+# Seed 1, 150 trials; best trial 90: objective 10.9411 (max ankle error 7.953 mm, 0.026 s at the torque limit, torque TV 611.3 N m/s per joint, largest joint error 0.01245 rad).
+# Objective: 1000 * max ankle error (m, both feet, D-H x, y and z) + 20 * seconds at the torque limit (all joints) + 0.002 * torque TV (N m/s, joint mean) + 100 * largest joint error (rad); 8 s run with the switch at 4 s.
 # Start gains (trial 0 and every gain not searched): controllers.yaml.
 # Numerics: BLAS: OpenBLAS Haswell kernels (pinned: the same digits on every AVX2 CPU).
-# Written 2026-12-19 21:08 UTC.
+# Written 2026-12-19 23:54 UTC.
 version: 1
 defaults:
   p: 5
@@ -26,8 +26,8 @@ columns:
     sigma1: 10.0
     sigma2: 15.0
     tau_max: 120.0
-    tde2: {m_bar: 0.6773695917864103, sigma1: 12.509378108004801, sigma2: 6.893297427493292, lambda: 0.06484348973510959,
-      E_hat_max: 2.5217752574436894, leakage: 2.0663009380016164}
+    tde2: {m_bar: 0.4784738628205367, sigma1: 0.08740221483638419, sigma2: 0.4848169796480941, lambda: 0.006855153673605094,
+      E_hat_max: 0.7121057983664008, leakage: 7.468770280019871}
   hip_ei:
     alpha: 1.0
     Kp: 20.0
@@ -35,8 +35,8 @@ columns:
     sigma1: 10.0
     sigma2: 10.0
     tau_max: 120.0
-    tde2: {m_bar: 0.0027345662527650944, sigma1: 0.014869886547920545, sigma2: 0.002765953206028375, lambda: 51.44842524539852,
-      E_hat_max: 0.030992851688953653, leakage: 30.53815934805478}
+    tde2: {m_bar: 0.013556419814416638, sigma1: 0.2522308632305863, sigma2: 0.0014621126186041154, lambda: 6.801198744369745,
+      E_hat_max: 33.819997251640764, leakage: 2.8493063660569002}
   hip_fe:
     alpha: 1.0
     Kp: 15.0
@@ -44,8 +44,8 @@ columns:
     sigma1: 20.0
     sigma2: 40.0
     tau_max: 120.0
-    tde2: {m_bar: 0.22077805992856267, sigma1: 0.4213565601614062, sigma2: 0.008694124614198299, lambda: 13.079327403849474,
-      E_hat_max: 0.0021507637705678517, leakage: 0.3036669835463027}
+    tde2: {m_bar: 0.052243364821478865, sigma1: 0.0709098886421408, sigma2: 0.0032562237837062335, lambda: 23.304945132248932,
+      E_hat_max: 0.0013836035554322902, leakage: 32.70124970729142}
   knee_fe:
     alpha: 1.0
     Kp: 10.0
@@ -53,8 +53,8 @@ columns:
     sigma1: 40.0
     sigma2: 20.0
     tau_max: 120.0
-    tde2: {m_bar: 0.17295728726468715, sigma1: 13.660030830887457, sigma2: 0.08399365088044179, lambda: 0.7117592395200673,
-      E_hat_max: 0.42896841663309004, leakage: 0.03961255661830618}
+    tde2: {m_bar: 0.10317318605525526, sigma1: 65.93174807841723, sigma2: 0.26309662776511095, lambda: 4.937990406767032,
+      E_hat_max: 3.722923876485479, leakage: 9.260052986917419}
   ankle_fe:
     alpha: 10.0
     Kp: 50.0
@@ -62,8 +62,8 @@ columns:
     sigma1: 80.0
     sigma2: 50.0
     tau_max: 80.0
-    tde2: {m_bar: 0.0287721343736564, sigma1: 0.03442773907950052, sigma2: 0.002619571202053399, lambda: 10.546086618696359,
-      E_hat_max: 53.61983612443468, leakage: 0.018124467258204137}
+    tde2: {m_bar: 0.002616866403492797, sigma1: 0.01505069845981067, sigma2: 0.006197203283760738, lambda: 3.4058886097945744,
+      E_hat_max: 29.421142034124617, leakage: 0.0016435121158230304}
 joints:
   left_hip_aa: {}
   left_hip_ei: {}
