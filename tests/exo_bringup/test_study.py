@@ -14,9 +14,12 @@ import pytest
 from procs import Process
 
 from exo_bringup import study
-from exo_bringup.study import (MARKER_BEGIN, MARKER_END, RunSpec, StudyError, assign_domains,
-                               claim_verdict, default_domain_base, plan_runs, render_results,
-                               replace_section, robustness_group)
+from exo_bringup.main_job import recorded_topics
+from exo_bringup.study import cli as study_cli, plan as study_plan, run as study_run
+from exo_bringup.study.plan import (RunSpec, StudyError, assign_domains, bag_gaps,
+                                    default_domain_base, gains_file, plan_runs, robustness_group)
+from exo_bringup.study.render import (FIGURES, MARKER_BEGIN, MARKER_END, claim_verdict, mean_std,
+                                      render_results, replace_section)
 
 ROS2 = [sys.executable, '-m', 'ros2_lite.cli']
 LEG = ('hip_aa', 'hip_ei', 'hip_fe', 'knee_fe', 'ankle_fe')
@@ -90,11 +93,14 @@ def _run_study(args, domain, timeout=600):
 def test_plan_runs_default_grid_labels_and_robustness():
     runs = plan_runs(LAWS, robustness=True)
     labels = [r.label for r in runs]
-    nominal = [f'{s}_{g}_{c}' for s in ('rehab', 'paper') for g in ('tuned', 'table3')
-               for c in LAWS]
-    assert labels[:16] == nominal
-    robust = labels[16:]
-    assert len(runs) == 16 + 4 * (2 + 5) == 44 and len(set(labels)) == 44
+    # table3 on the scenarios without a device, rehab's gains on those with one
+    groups = [('rehab', 'tuned'), ('rehab', 'table3'), ('rehab_device', 'tuned'),
+              ('rehab_device', 'rehab-tuned'), ('rehab_spastic', 'tuned'),
+              ('rehab_spastic', 'rehab-tuned'), ('paper', 'tuned'), ('paper', 'table3')]
+    nominal = [f'{s}_{g}_{c}' for s, g in groups for c in LAWS]
+    assert labels[:32] == nominal
+    robust = labels[32:]
+    assert len(runs) == 32 + 4 * (2 + 5) == 60 and len(set(labels)) == 60
     assert robust[:7] == ['rehab_tuned_mfc_mass-30', 'rehab_tuned_mfc_mass+30'] + [
         f'rehab_tuned_mfc_noise_s{k}' for k in range(1, 6)]
     assert robust[-1] == 'rehab_tuned_tde2_noise_s5'
@@ -106,11 +112,14 @@ def test_plan_runs_default_grid_labels_and_robustness():
     assert (noisy.noise_q_std, noisy.noise_qdot_std, noisy.noise_seed) == (1e-3, 1e-2, 3)
     assert noisy.group == ('rehab', 'tuned') and noisy.nominal_label == 'rehab_tuned_tde2'
     assert all(r.noise_q_std == 0 and r.noise_seed == 0 for r in runs if r.variant != 'noise')
-    assert all(r.group == ('rehab', 'tuned') for r in runs[16:])
+    assert all(r.group == ('rehab', 'tuned') for r in runs[32:])
     assert 'noise_seed:=3' in noisy.launch_args() and 'noise_qdot_std:=0.01' in \
         noisy.launch_args()
     assert 'body_mass:=52.5' in by['rehab_tuned_mfc_mass-30'].launch_args()
     assert by['paper_table3_mfc'] == RunSpec('paper_table3_mfc', 'mfc', 'paper', 'table3')
+    # rehab's tuned gains on a device scenario
+    assert gains_file('rehab_spastic', 'rehab-tuned', 'mfc') == gains_file('rehab', 'tuned',
+                                                                           'mfc')
 
 
 def test_plan_runs_robustness_group_and_options():
@@ -168,7 +177,9 @@ def no_tuned(monkeypatch, tmp_path):
     (['--scenarios', 'rehab,moon'], "--scenarios: unknown scenario 'moon' (known: paper, rehab"),
     (['--scenarios', 'rehab,'], '--scenarios'),
     (['--gain-sets', 'table3,best'], "--gain-sets: unknown gain set 'best'; choose from tuned, "
-                                     "table3"),
+                                     "rehab-tuned, table3"),
+    (['--switch-at', '3', '--intention-at', '3'], '--switch-at and --intention-at: give one'),
+    (['--switch-at', '9'], '--switch-at 9: expected 0 <= t < --duration (8 s)'),
     (['--gain-sets', 'table3,table3'], "'table3' given twice"),
     (['--noise-seeds', '0'], '--noise-seeds 0: expected >= 1'),
     (['--noise-seeds', 'x'], "argument --noise-seeds: invalid int value: 'x'"),
@@ -295,12 +306,15 @@ def test_render_results_tables_from_hand_made_metrics():
         'rehab_tuned_mfc', 'rehab_tuned_mfanftsmc', 'rehab_tuned_nftsmc',
         'rehab_tuned_mfc_mass-30', 'rehab_tuned_mfc_mass+30', 'rehab_tuned_mfc_noise_s1',
         'rehab_tuned_mfc_noise_s2', 'rehab_tuned_mfc_noise_s3']
-    # mfc: 10.0/100.0/20.0/200.0 mm, no slow-mode limit, 0.2 % of the samples at the limit
-    assert tuned[1] == ['rehab_tuned_mfc', 'mfc', '4.080', '10.0', '100.0', '20.0', '200.0',
-                        '0.000', '0.20', '40', '0.20']
-    assert tuned[2][7:] == ['0.000', '0.10', '–', '–']  # one joint at 1 %: mean 0.1 %
+    # mfc: x 1 mm, 10.0/100.0/20.0/200.0 mm (y, z), no TDE error in the hand-made metrics, no
+    # slow-mode limit, 0.2 % of the samples at the limit
+    assert tuned[0][3:10] == ['left x (mm)', 'left y (mm)', 'left z (mm)', 'right x (mm)',
+                              'right y (mm)', 'right z (mm)', 'TDE error rms (N m)']
+    assert tuned[1] == ['rehab_tuned_mfc', 'mfc', '4.080', '1.0', '10.0', '100.0', '1.0',
+                        '20.0', '200.0', '–', '0.000', '0.20', '40', '0.20']
+    assert tuned[2][10:] == ['0.000', '0.10', '–', '–']  # one joint at 1 %: mean 0.1 %
     table3 = _table_after(md, 'rehab, table3 gains')
-    assert table3[2][7:9] == ['0.750', '5.00']  # 0.25 + 0.5 s; 5 % on every joint
+    assert table3[2][10:12] == ['0.750', '5.00']  # 0.25 + 0.5 s; 5 % on every joint
     assert ('rehab, tuned gains: in slow mode (before Ts) no run touches a torque limit; over '
             'the whole run at most 0.20 % of the samples are at the limit (rehab_tuned_mfc), '
             'all runs below 1 %.') in md
@@ -336,10 +350,10 @@ def test_render_results_noise_mean_and_std_against_a_hand_calculation():
     # sample std sqrt((0 + 0.64 + 0.64)/2) = 0.8 mm; right z: 210, 220, 230 -> 220 ± 10
     assert noise[1] == ['mfc', '10.2 ± 0.80', '100.0 ± 0.00', '20.0 ± 0.00', '220.0 ± 10.00',
                         '+2 %', '+0 %', '+0 %', '+10 %']
-    mean, std = study.mean_std(NOISY_LY)
+    mean, std = mean_std(NOISY_LY)
     assert math.isclose(mean, 0.0102) and math.isclose(std, 0.0008)
     assert math.isclose(std, statistics.stdev(NOISY_LY))
-    assert study.mean_std([0.5]) == (0.5, None)
+    assert mean_std([0.5]) == (0.5, None)
     assert ('- mfc: the maximum ankle errors (y, z, both feet) change by -10 % to +10 % with '
             "the wearer's mass -30 %/+30 %; +0 % to +10 % with the sensor noise (mean over the "
             'seeds).') in md
@@ -380,7 +394,7 @@ def _write_bag(bag: Path, count: int):
     """A bag folder whose metadata.yaml says ``count`` messages on every needed topic."""
     import yaml
     bag.mkdir(parents=True, exist_ok=True)
-    topics = ['/joint_states'] + study.recorded_topics()
+    topics = ['/joint_states'] + recorded_topics()
     doc = {'rosbag2_bagfile_information': {'topics_with_message_count': [
         {'topic_metadata': {'name': t}, 'message_count': count} for t in topics]}}
     (bag / 'metadata.yaml').write_text(yaml.safe_dump(doc))
@@ -388,8 +402,8 @@ def _write_bag(bag: Path, count: int):
 
 def test_bag_gaps_names_the_short_topics(tmp_path):
     _write_bag(tmp_path / 'b', 600)
-    assert study.bag_gaps(tmp_path / 'b', 600) == []
-    gaps = study.bag_gaps(tmp_path / 'b', 601)
+    assert bag_gaps(tmp_path / 'b', 600) == []
+    gaps = bag_gaps(tmp_path / 'b', 601)
     assert len(gaps) == 21 and gaps[0] == '/joint_states (600)'
 
 
@@ -406,12 +420,12 @@ def test_run_task_retries_an_incomplete_bag_and_records_its_domain(monkeypatch, 
         say('sim 0.60 / 0.60 s')
         return GraphRun(code=0, wall_s=3.0, intention_sent_at=0.3, log_path=Path(log_path))
 
-    monkeypatch.setattr(study, 'run_graph', fake_graph)
+    monkeypatch.setattr(study_run, 'run_graph', fake_graph)
     domain = (ros_domain_id + 50) % 233
     payload = {'label': 'x', 'head': 'run 1/1 x', 'run_dir': str(tmp_path / 'x'),
                'cmd': ['ros2', 'launch'], 'duration': 0.6, 'intention_at': 0.3,
                'domain': domain, 'settings': {'spec': {'label': 'x'}}}
-    result = study.run_task(payload)
+    result = study_run.run_task(payload)
     assert result['status'] == 'ok', result
     assert calls == [(str(domain), domain)] * 2
     record = json.loads((tmp_path / 'x' / 'run.json').read_text())
@@ -423,8 +437,8 @@ def test_run_task_retries_an_incomplete_bag_and_records_its_domain(monkeypatch, 
                                                                    'run.json']
     # always short: failed after two attempts, the message names the topic
     calls.clear()
-    monkeypatch.setattr(study, 'ATTEMPTS', 1)
-    result = study.run_task(dict(payload, run_dir=str(tmp_path / 'y'), duration=0.7))
+    monkeypatch.setattr(study_run, 'ATTEMPTS', 1)
+    result = study_run.run_task(dict(payload, run_dir=str(tmp_path / 'y'), duration=0.7))
     assert result['status'] == 'failed'
     assert 'the bag lacks steps of 21 topic(s), e.g. /joint_states (599) of 700' in \
         result['error'] and result['error'].endswith('after 1 attempts')
@@ -435,7 +449,7 @@ def _fake_finished(out: Path, specs, ns_like):
         d = out / spec.label
         _write_bag(d / 'bag', 600)
         (d / 'launch.log').write_text('')
-        record = {**study._wanted(spec, ns_like), 'label': spec.label, 'total_wall_s': 12.0,
+        record = {**study_plan._wanted(spec, ns_like), 'label': spec.label, 'total_wall_s': 12.0,
                   'rtf': 0.25, 'ros_domain_id': 7}
         (d / 'run.json').write_text(json.dumps(record))
 
@@ -443,9 +457,9 @@ def _fake_finished(out: Path, specs, ns_like):
 def test_resume_over_a_finished_folder_only_re_renders(monkeypatch, tmp_path, capsys):
     from types import SimpleNamespace
     specs = plan_runs(('mfc', 'mfanftsmc'), False, scenarios=('rehab',), gain_sets=('table3',))
-    gains = study._check_gains(specs)
+    gains = study_plan._check_gains(specs)
     ns_like = SimpleNamespace(duration=0.6, intention_at=0.3, gains=gains,
-                              gains_sha={k: study._sha256(p) for k, p in gains.items()})
+                              gains_sha={k: study_plan._sha256(p) for k, p in gains.items()})
     out = tmp_path / 'out'
     _fake_finished(out, specs, ns_like)
     doc = {'bags': {'rehab_table3_mfc': _bag(0.01, 0.1, 0.02, 0.2),
@@ -455,15 +469,15 @@ def test_resume_over_a_finished_folder_only_re_renders(monkeypatch, tmp_path, ca
     def fake_report(where, bags):
         reports.append((where.name, [lb for _, lb in bags]))
         where.mkdir(parents=True, exist_ok=True)
-        for f in study.FIGURES:
+        for f in FIGURES:
             (where / f'{f}.png').write_bytes(b'png ' + f.encode())
         return doc
 
     def no_ray(*a, **k):
         raise AssertionError('a finished study must not start Ray')
 
-    monkeypatch.setattr(study, '_report', fake_report)
-    monkeypatch.setattr(study, '_run_on_ray', no_ray)
+    monkeypatch.setattr(study_cli, '_report', fake_report)
+    monkeypatch.setattr(study_cli, '_run_on_ray', no_ray)
     readme = tmp_path / 'README.md'
     readme.write_text(f'# P\n{MARKER_BEGIN}\nold ![f](docs/figures/fig6.png)\n{MARKER_END}\n')
     figs = tmp_path / 'docs' / 'figures'
@@ -498,6 +512,67 @@ def test_resume_over_a_finished_folder_only_re_renders(monkeypatch, tmp_path, ca
     assert len(err.splitlines()) == 1 and 'holds a run with other settings (gains_sha256' in err
 
 
+def test_sweep_runs_once_renders_and_is_kept_on_resume(monkeypatch, tmp_path, capsys):
+    """--sweep --quick over finished graph runs: the sweep's in-process runs, its section and
+    figure in results.md and the README, and a --resume that keeps it."""
+    from types import SimpleNamespace
+    from exo_bringup.study import sweep as disturbance
+    specs = plan_runs(('mfc',), False, scenarios=('rehab',), gain_sets=('table3',))
+    gains = study_plan._check_gains(specs)
+    ns_like = SimpleNamespace(duration=0.6, switch_at=0.3, intention_at=None, gains=gains,
+                              gains_sha={k: study_plan._sha256(p) for k, p in gains.items()})
+    out = tmp_path / 'out'
+    _fake_finished(out, specs, ns_like)
+    doc = {'bags': {'rehab_table3_mfc': _bag(0.01, 0.1, 0.02, 0.2)}}
+
+    def fake_report(where, bags):
+        where.mkdir(parents=True, exist_ok=True)
+        for f in FIGURES:
+            (where / f'{f}.png').write_bytes(b'png ' + f.encode())
+        return doc
+
+    monkeypatch.setattr(study_cli, '_report', fake_report)
+    readme = tmp_path / 'README.md'
+    readme.write_text(f'# P\n{MARKER_BEGIN}\nold\n{MARKER_END}\n')
+    args = ['--scenarios', 'rehab', '--gain-sets', 'table3', '--controllers', 'mfc',
+            '--duration', '0.6', '--switch-at', '0.3', '--out', str(out), '--resume',
+            '--quick', '--sweep', '--readme', str(readme)]
+    assert study.main(args) == 0
+    err = capsys.readouterr().err
+    own = disturbance.scenario_values()
+    # quick: each sweep's ends and the scenario's own value, three laws
+    n = sum(len({s.values[0], s.values[-1], own[k]}) for k, s in disturbance.SWEEPS.items()) * 3
+    assert f'study: disturbance sweep: {n} in-process run(s), 2 process(es)' in err
+    assert f'study: sweep {n}/{n} ' in err and 'failed' not in err
+    result = json.loads((out / 'sweep' / 'sweep.json').read_text())
+    assert result['meta']['duration_s'] == 0.6 and result['meta']['switch_at_s'] == 0.3
+    assert [p['status'] for p in result['points']] == ['ok'] * n
+    # the table's ratios are the points' errors divided by MFC's
+    rows = _table_after((out / 'results.md').read_text(), 'Measure-to-actuate delay')
+    errors = {(p['value'], p['law']): p['max_ankle_error_m'] for p in result['points']
+              if p['sweep'] == 'delay'}
+    for row in rows[1:]:
+        value = float(row[0].split()[0])
+        assert _close(row[1], errors[value, 'mfc'] * 1e3, decimals=1)
+        assert _close(row[4], errors[value, 'mfanftsmc'] / errors[value, 'mfc'], decimals=2)
+        assert _close(row[5], errors[value, 'tde2'] / errors[value, 'mfc'], decimals=2)
+    text = readme.read_text()
+    assert '### Disturbance sweep: when does the adaptive sliding term pay off?' in text
+    assert '![disturbance sweep](docs/figures/rehab_spastic_sweep.png)' in text
+    png = (tmp_path / 'docs' / 'figures' / 'rehab_spastic_sweep.png').read_bytes()
+    assert png[:8] == b'\x89PNG\r\n\x1a\n'
+    # resumed with the same points and settings: the sweep is not run again
+    assert study.main(args) == 0
+    err = capsys.readouterr().err
+    assert 'study: disturbance sweep already done in' in err and 'sweep 1/' not in err
+    # a sweep of other settings in the folder: run again
+    result['meta']['duration_s'] = 0.5
+    (out / 'sweep' / 'sweep.json').write_text(json.dumps(result))
+    assert study.main(args) == 0
+    assert 'holds a sweep of other points, settings or gains' in capsys.readouterr().err
+    assert json.loads((out / 'sweep' / 'sweep.json').read_text())['meta']['duration_s'] == 0.6
+
+
 # ----------------------------------------------------------------------------------------------
 # a real quick study through Ray (2 runs at once, each on its own ROS domain)
 # ----------------------------------------------------------------------------------------------
@@ -519,7 +594,7 @@ def test_quick_study_through_ray_on_distinct_domains(tmp_path, ros_domain_id):
         assert record['spec']['controller'] == label.split('_')[-1]
         assert record['spec']['scenario'] == 'rehab' and record['duration'] == 0.6
         assert 'scenario:=rehab' in record['command']
-        assert f'gains_file:={study.gains_file("rehab", "table3", "mfc")}' in record['command']
+        assert f'gains_file:={gains_file("rehab", "table3", "mfc")}' in record['command']
         assert record['intention_sent_at_s'] >= 0.3 and record['switch_logged_s'] > 0.3
         assert record['env_ros_domain_id'] == str(record['ros_domain_id'])
         domains.append(record['ros_domain_id'])
@@ -528,7 +603,7 @@ def test_quick_study_through_ray_on_distinct_domains(tmp_path, ros_domain_id):
         assert re.search(rf'study: run {i}/2 {label}: published intention "fast" at sim t = ',
                          output)
         assert re.search(rf'study: run {i}/2 {label}: done: .* real-time factor', output)
-        assert study.bag_gaps(out / label / 'bag', 600) == []
+        assert bag_gaps(out / label / 'bag', 600) == []
         log = (out / label / 'launch.log').read_text()
         # the nodes got the end-of-run SIGINT (not blocked by the Ray worker's signal mask)
         assert 'escalating' not in log, log[-2000:]
@@ -545,11 +620,13 @@ def test_quick_study_through_ray_on_distinct_domains(tmp_path, ros_domain_id):
     assert list(rows) == labels
     for label, row in rows.items():
         b = metrics['bags'][label]
-        for k, (side, axis) in enumerate([('left', 1), ('left', 2), ('right', 1), ('right', 2)]):
+        for k, (side, axis) in enumerate([(s, a) for s in ('left', 'right') for a in (0, 1, 2)]):
             assert _close(row[3 + k], _foot(b, side, axis) * 1e3, decimals=1)
+        tde = [j['tde_error']['rms_Nm'] for j in b['joints'].values()]
+        assert float(row[9]) == pytest.approx(sum(tde) / len(tde), rel=5e-3)
         slow = sum(j['time_at_limit_before_switch_s'] for j in b['joints'].values())
         frac = sum(j['at_limit_fraction'] for j in b['joints'].values()) / len(b['joints'])
-        assert _close(row[7], slow, decimals=3) and _close(row[8], frac * 100, decimals=2)
+        assert _close(row[10], slow, decimals=3) and _close(row[11], frac * 100, decimals=2)
     claim = _table_after(md, "MFANFTSMC against MFC: the paper's claim")[1]
     want = [_foot(metrics['bags'][labels[1]], s, a) / _foot(metrics['bags'][labels[0]], s, a)
             for s in ('left', 'right') for a in (1, 2)]
@@ -560,3 +637,30 @@ def test_quick_study_through_ray_on_distinct_domains(tmp_path, ros_domain_id):
     for k in (6, 7, 8, 9):
         assert (docs / 'figures' / f'rehab_table3_fig{k}.png').read_bytes() == (
             out / 'report_rehab_table3' / f'fig{k}.png').read_bytes()
+
+
+def test_render_the_payoff_table_from_hand_made_metrics():
+    """Every law on rehab and the device scenarios, own and rehab's gains, with the TDE error."""
+    bags, runs = {}, []
+    values = {('rehab', 'tuned'): (0.010, 0.008, 1.0),
+              ('rehab_device', 'tuned'): (0.020, 0.010, 3.0),
+              ('rehab_device', 'rehab-tuned'): (0.030, 0.040, 4.0)}
+    for (s, g), (mfc, ada, tde) in values.items():
+        for law, err in (('mfc', mfc), ('mfanftsmc', ada)):
+            label = f'{s}_{g}_{law}'
+            bag = _bag(err / 2, err, err / 4, err / 3)
+            bag['feet']['right']['max_abs_m'][0] = err / 5   # x counts too: not the max
+            for j, joint in enumerate(bag['joints'].values()):
+                joint['tde_error'] = {'rms_Nm': tde * (1 + (j % 2)), 'max_Nm': 9.0}
+            bags[label] = bag
+            runs.append(RunSpec(label, law, s, g))
+    md = render_results({'bags': bags}, runs, META, figures=[])
+    table = _table_after(md, 'When does the adaptive sliding term pay off?')
+    assert table[0] == ['scenario, gains', 'mfc (mm)', 'mfanftsmc (mm)', 'mfc TDE error (N m)',
+                        'mfanftsmc TDE error (N m)', 'mfc at limit, slow (s)',
+                        'mfanftsmc at limit, slow (s)']
+    # 8 / 10 = 0.80; 10 / 20 = 0.50; 40 / 30 = 1.33; TDE error: mean of 1x and 2x = 1.5x
+    assert table[1] == ['rehab, tuned gains', '10.0', '8.0 (0.80)', '1.5', '1.5', '0.000',
+                        '0.000']
+    assert table[2][:5] == ['rehab_device, tuned gains', '20.0', '10.0 (0.50)', '4.5', '4.5']
+    assert table[3][:3] == ['rehab_device, rehab-tuned gains', '30.0', '40.0 (1.33)']
