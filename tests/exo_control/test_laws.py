@@ -3,6 +3,7 @@ saturation, adaptation, closed-loop checks on exact plants, the registry and inp
 
 import copy
 import math
+import struct
 import sys
 import textwrap
 from dataclasses import fields
@@ -656,3 +657,132 @@ def test_third_party_entry_point_is_registered(tmp_path, monkeypatch):
     assert set(registry) == {'mfc', 'nftsmc', 'mfanftsmc', 'tde2', 'zero'}
     ctrl = registry['zero'](registry['zero'].gains_type(tau_max=1.0))
     assert ctrl.step(1.0, 0.0, 0.0, 0.25, 0.0).e == 0.75
+
+
+# --------------------------------------------------------------------------- retune
+
+_F11 = struct.Struct('<11d')
+_SMALL_GAINS = {'mfc': mfc_gains, 'nftsmc': nftsmc_gains, 'mfanftsmc': mfanftsmc_gains,
+                'tde2': tde2_gains}
+
+
+def _bits(recs):
+    """The float64 bit patterns of step records (0.0 and -0.0 differ)."""
+    return [_F11.pack(*r) for r in recs]
+
+
+def _state(c):
+    """The law's state (what a retune keeps), by its slot names."""
+    return {n: getattr(c, n) for n in ('_x1', '_qdot_prev', '_tau_prev', '_E_hat')
+            if hasattr(c, n)}
+
+
+@pytest.mark.parametrize('name', ['mfc', 'nftsmc', 'mfanftsmc', 'tde2'])
+def test_retune_to_equal_gains_changes_nothing_bit_for_bit(name):
+    gains = table3_hip_fe(name)
+    if name in ('mfanftsmc', 'tde2'):  # the options on: bound, leak and dead zone in play
+        gains = type(gains)(**{**_asdict(gains), 'E_hat_max': 0.05, 'leakage': 2.0,
+                               'dead_zone': 1e-4})
+    inputs = random_inputs(2000, seed=21)
+    plain = make_controller(name, gains)
+    expected = run(plain, inputs)
+    retuned = make_controller(name, gains)
+    got = []
+    for k, row in enumerate(inputs):
+        if k % 7 == 3:
+            retuned.retune(type(gains)(**_asdict(gains)))  # equal, another object
+        got.append(retuned.step(*row))
+    assert _bits(got) == _bits(expected)
+    assert _state(retuned) == _state(plain)
+
+
+@pytest.mark.parametrize('name', ['mfc', 'nftsmc', 'mfanftsmc', 'tde2'])
+def test_retune_mid_run_equals_the_new_law_continued_from_the_same_state(name):
+    """Reference: a law built with the new gains whose state is set by hand to the old law's
+    state at the switch (x1, qdot_{k-1}, tau_{k-1}, E_hat); the steps after it agree bit for
+    bit, and the steps before it are the old law's."""
+    old = _SMALL_GAINS[name]()
+    new = _SMALL_GAINS[name](**({'alpha': 1.5} if name != 'tde2' else {'m_bar': 0.8}),
+                             sigma1=1.2, tau_max=50.0,
+                             **({'Kp': 5.0, 'Ki': 0.5} if name == 'mfc' else {}),
+                             **({'E': 6.0} if name == 'nftsmc' else {}))
+    inputs = random_inputs(600, seed=22)
+    c = make_controller(name, old, dt=DT)
+    before = run(c, inputs[:300])
+    assert _bits(before) == _bits(run(make_controller(name, old, dt=DT), inputs[:300]))
+    state = _state(c)
+    c.retune(new)
+    assert c.gains is new and c.dt == DT
+    ref = make_controller(name, new, dt=DT)
+    for slot, value in state.items():
+        setattr(ref, slot, value)
+    if name == 'nftsmc':  # its E_hat is the constant E: the new one
+        ref._E_hat = 6.0
+    assert _bits(run(c, inputs[300:])) == _bits(run(ref, inputs[300:]))
+
+
+def test_mfc_step_after_a_retune_by_hand():
+    """The first step after a retune: the new alpha, Kp, Ki on the kept x1, qdot_{k-1},
+    tau_{k-1} (eq. 5 with the TDE of eq. 7), in the law's order of operations."""
+    c = MFC(mfc_gains(), dt=DT)
+    prev = run(c, random_inputs(40, seed=23))[-1]
+    c.retune(mfc_gains(alpha=1.5, Kp=5.0, Ki=0.5))
+    q_d, qdot_d, q, qdot = 0.3, -0.4, 0.1, 0.2
+    rec = c.step(q_d, qdot_d, 0.0, q, qdot)
+    e = q_d - q
+    x1 = prev.x1 + DT * e
+    F_hat = prev.qdot - 1.5 * prev.tau
+    tau_unsat = (qdot_d - F_hat + 5.0 * e + 0.5 * x1) / 1.5
+    assert (rec.e, rec.x1, rec.F_hat, rec.tau_unsat) == (e, x1, F_hat, tau_unsat)
+    assert rec.tau == max(-100.0, min(100.0, tau_unsat))
+
+
+def test_tde2_estimate_after_a_retune_uses_the_new_m_bar():
+    c = TDE2(tde2_gains(), dt=DT)
+    prev = run(c, random_inputs(40, seed=24))[-1]
+    c.retune(tde2_gains(m_bar=0.8))
+    rec = c.step(0.3, -0.4, 1.0, 0.1, 0.2)
+    assert rec.F_hat == (0.2 - prev.qdot) * (1.0 / DT) - prev.tau * (1.0 / 0.8)
+
+
+def test_nftsmc_retune_of_E_moves_the_switching_term_only():
+    """Steps 0, 1 of the hand computation with E 4 -> 6 between them: E_hat of step 1 is the new
+    E and tau_1 moves by -(6 - 4)/alpha (s_1 < 0); e, x1, s, F_hat do not move."""
+    (_, _, _, _, tau0, _), (e1, x11, F1, s1, tau1, _), _ = _first_order_sliding_expected(
+        4.0, adaptive=False)
+    c = NFTSMC(nftsmc_gains(), dt=DT)
+    assert_allclose(c.step(0.5, 1.0, 0.0, 0.25, 0.5).tau, tau0, rtol=1e-13)
+    c.retune(nftsmc_gains(E=6.0))
+    r1 = c.step(0.2, -0.5, 0.0, 0.4, 0.1)
+    assert r1.E_hat == 6.0
+    assert_allclose([r1.e, r1.x1, r1.F_hat, r1.s], [e1, x11, F1, s1], rtol=1e-13)
+    assert_allclose(r1.tau, tau1 - 2.0 / 2.0, rtol=1e-13)
+
+
+@pytest.mark.parametrize('name', ['mfanftsmc', 'tde2'])
+def test_retune_clamps_the_adaptive_estimate_into_the_new_range(name):
+    gains = table3_hip_fe(name)
+    c = make_controller(name, gains)
+    run(c, random_inputs(3000, seed=25))
+    grown = c.E_hat
+    assert grown > 0.01
+    c.retune(type(gains)(**{**_asdict(gains), 'E_hat_max': 0.01}))      # a lower bound
+    assert c.E_hat == 0.01
+    assert c.step(*random_inputs(1, seed=26)[0]).E_hat == 0.01
+    c.retune(gains)                                                      # no bound: kept
+    assert c.E_hat == 0.01
+    c.retune(type(gains)(**{**_asdict(gains), 'E_hat0': 0.5}))          # above: lifted
+    assert c.E_hat == 0.5
+    assert c.step(*random_inputs(1, seed=27)[0]).E_hat == 0.5
+
+
+def test_retune_refuses_another_laws_gains_and_keeps_everything():
+    c = MFANFTSMC(mfanftsmc_gains(), dt=DT)
+    ref = MFANFTSMC(mfanftsmc_gains(), dt=DT)
+    inputs = random_inputs(60, seed=28)
+    run(c, inputs[:30])
+    run(ref, inputs[:30])
+    with pytest.raises(ValueError, match='gains must be a MFANFTSMCGains'):
+        c.retune(nftsmc_gains())
+    assert c.gains == mfanftsmc_gains()
+    assert _bits(run(c, inputs[30:])) == _bits(run(ref, inputs[30:]))

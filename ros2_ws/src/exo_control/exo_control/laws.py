@@ -560,6 +560,40 @@ class JointController(abc.ABC):
         """Return the (frozen) gains this controller was built with."""
         return self._gains
 
+    def retune(self, gains) -> None:
+        """
+        Swap the gains while the law runs: the next :meth:`step` uses ``gains``.
+
+        The law's state stays (the integral ``x1``, the previous sample's ``qdot`` and applied
+        ``tau`` of the time-delay estimate, the adaptive gain ``E_hat``); the constants
+        precomputed from the gains are computed again (:meth:`_setup`). An estimate ``E_hat``
+        (kept in ``_E_hat`` by the sliding laws, with its range ``_E_hat0`` .. ``_E_max``) is
+        clamped into the new gains' range ``[E_hat0, E_hat_max]``, where every run of the law
+        keeps it; for ``nftsmc``, whose ``E_hat`` is the constant ``E``, that is the new ``E``.
+        A retune to equal gains changes nothing, bit for bit. A law with other state derived
+        from its gains overrides this method (calling it first).
+
+        Parameters
+        ----------
+        gains : dataclass
+            An instance of ``gains_type``, validated by its constructor as at start
+            (:func:`exo_control.gains.gains_for` builds one).
+
+        Raises
+        ------
+        ValueError
+            If ``gains`` is not a ``gains_type`` instance (the controller is left unchanged).
+
+        """
+        if not isinstance(gains, self.gains_type):
+            raise ValueError(f'gains must be a {self.gains_type.__name__} for controller '
+                             f'{self.name!r}, got {type(gains).__name__}')
+        self._gains = gains
+        self._setup()
+        e_hat = getattr(self, '_E_hat', None)
+        if e_hat is not None:
+            self._E_hat = min(max(e_hat, self._E_hat0), self._E_max)
+
     @property
     def dt(self) -> float:
         """Sample time T (s)."""
