@@ -28,3 +28,15 @@ def test_profiles_by_mode():
     with pytest.raises(ValueError, match="parameter mode: 'fast' is not one of lockstep, "
                                          'realtime'):
         qos.joint_states_qos('fast')
+
+
+def test_gain_changes_are_reliable_latched_and_deep():
+    """A recorder that subscribes late still gets every live gain change (replay needs each)."""
+    from exo_graph import contract
+    profile = qos.GAIN_CHANGES_QOS
+    assert profile.reliability == ReliabilityPolicy.RELIABLE
+    assert profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert profile.history == HistoryPolicy.KEEP_LAST and profile.depth == qos.STEP_HISTORY
+    topic = contract.gain_changes_topic('left_knee_fe')
+    assert topic == '/left_knee_fe/gain_changes'
+    assert qos.GRAPH_TOPICS[topic] == ('rcl_interfaces/msg/ParameterEvent', profile)

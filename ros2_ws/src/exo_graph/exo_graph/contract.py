@@ -28,6 +28,8 @@ MODE_TYPE = 'std_msgs/msg/String'
 SIM_STATUS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
 TRUE_JOINT_STATES_TYPE = 'sensor_msgs/msg/JointState'
 WEARER_TORQUE_TYPE = 'sensor_msgs/msg/JointState'
+#: A controller's gain changes (live ``gain_<key>`` sets), as ``/parameter_events`` has them.
+GAIN_CHANGES_TYPE = 'rcl_interfaces/msg/ParameterEvent'
 
 #: One simulation step (sample time T = 1 ms), in nanoseconds of sim time.
 STEP_NS = 1_000_000
@@ -55,6 +57,17 @@ def effort_command_topic(joint: str) -> str:
 def controller_state_topic(joint: str) -> str:
     """``/<joint>/controller_state``."""
     return f'/{joint}/controller_state'
+
+
+def gain_changes_topic(joint: str) -> str:
+    """
+    ``/<joint>/gain_changes``: each live gain change of the joint's controller, once applied.
+
+    A ``rcl_interfaces/msg/ParameterEvent`` whose ``stamp`` is the stamp of the first state the
+    new gains answered (the step it took effect), ``node`` the controller node and
+    ``changed_parameters`` the ``gain_<key>`` parameters with their new (double) values.
+    """
+    return f'/{joint}/gain_changes'
 
 
 def controller_node_name(joint: str) -> str:

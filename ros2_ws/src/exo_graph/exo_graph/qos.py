@@ -14,10 +14,10 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPro
 from exo_description.model import ACTUATED_JOINTS
 from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, controller_state_topic,
                                 CONTROLLER_STATE_TYPE, effort_command_topic, EFFORT_COMMAND_TYPE,
-                                JOINT_STATES_TOPIC, JOINT_STATES_TYPE, MODE_TOPIC, MODE_TYPE,
-                                REFERENCE_TOPIC, REFERENCE_TYPE, STEPPING_MODES,
-                                TRUE_JOINT_STATES_TOPIC, TRUE_JOINT_STATES_TYPE,
-                                WEARER_TORQUE_TOPIC, WEARER_TORQUE_TYPE)
+                                gain_changes_topic, GAIN_CHANGES_TYPE, JOINT_STATES_TOPIC,
+                                JOINT_STATES_TYPE, MODE_TOPIC, MODE_TYPE, REFERENCE_TOPIC,
+                                REFERENCE_TYPE, STEPPING_MODES, TRUE_JOINT_STATES_TOPIC,
+                                TRUE_JOINT_STATES_TYPE, WEARER_TORQUE_TOPIC, WEARER_TORQUE_TYPE)
 
 #: History depth of the per-step topics (1 s at 1 kHz).
 STEP_HISTORY = 1000
@@ -58,6 +58,10 @@ SIM_STATUS_QOS = _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
 #: /sim/true_joint_states and /wearer/torque: per-step ground truth, for the recorder.
 TRUE_JOINT_STATES_QOS = _reliable(STEP_HISTORY, DurabilityPolicy.TRANSIENT_LOCAL)
 WEARER_TORQUE_QOS = _reliable(STEP_HISTORY, DurabilityPolicy.TRANSIENT_LOCAL)
+#: /<joint>/gain_changes: rare, and each one matters to a replay: reliable, transient-local (a
+#: recorder that subscribes late still gets them), as deep as the per-step topics (even one
+#: change per step for a second is kept). The same profile in both stepping modes.
+GAIN_CHANGES_QOS = _reliable(STEP_HISTORY, DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 # Realtime mode: the latest sample wins. A best-effort keep-last-1 writer and reader never
@@ -105,4 +109,5 @@ GRAPH_TOPICS = {
        for j in ACTUATED_JOINTS},
     **{controller_state_topic(j): (CONTROLLER_STATE_TYPE, CONTROLLER_STATE_QOS)
        for j in ACTUATED_JOINTS},
+    **{gain_changes_topic(j): (GAIN_CHANGES_TYPE, GAIN_CHANGES_QOS) for j in ACTUATED_JOINTS},
 }
