@@ -31,7 +31,20 @@ where not permitted), with the garbage collector disabled.
 Parameters come from the law's declaration: ``gain_<key>`` (lower-cased) for every key of the
 law's gains (:meth:`exo_control.laws.JointController.gain_parameters`, i.e. its ``gains_type``
 fields with their YAML names), none hand-listed; a ``gain_<key>`` set for a key the chosen law
-does not have is a one-line error (exit 2).
+does not have is a one-line error (exit 2), whether it is set for every node (``-p gain_kp:=``,
+a ``/**`` section of a params file) or for one (``-p mfanftsmc_<joint>:gain_kp:=``, a
+``mfanftsmc_<joint>`` section).
+
+Live gains: every ``gain_<key>`` can be set while the node runs (``SetParameters``, e.g.
+``ros2 param set /mfanftsmc_left_knee_fe gain_kp 4.0``). The parameter callback builds the new
+gains through the start-up path (:func:`exo_control.gains.gains_for` with every ``gain_<key>``
+that has a value, the gains type's own checks); a value it refuses is refused, with the reason in
+the ``SetParametersResult``, and the law keeps its gains. Accepted gains wait for a step
+boundary: the next state the law answers uses them (:meth:`exo_control.laws.JointController.retune`
+keeps the law's state), the node logs ``gain_kp = 4.0 from step k (t = ... s)`` and publishes the
+change on ``/<joint>/gain_changes`` (``rcl_interfaces/msg/ParameterEvent`` stamped with that
+state's stamp: what a recorder keeps and replay applies at the same step). The per-step cost is
+one attribute test.
 
 Safety (the guard's decisions): until it has a state and a reference it publishes nothing (and
 logs once what it is waiting for). A stale state (``max_state_age`` behind the newest state
@@ -54,17 +67,18 @@ from __future__ import annotations
 
 import gc
 import math
+import re
 from typing import Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.exceptions import ParameterUninitializedException
+from rcl_interfaces.msg import ParameterDescriptor, ParameterEvent, SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException, ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-from exo_control.gains import gains_for, load_gains
+from exo_control.gains import gains_for, GainsError, load_gains
 from exo_control.guard import Bounds, InputGuard, StateGate, Step, Zero
 from exo_control.laws import controller_names, CONTROLLERS, FIELDS, make_controller, StepRecord
 from exo_control.messages import CONTROLLER_STATE_LABEL
@@ -78,6 +92,7 @@ from exo_graph import realtime
 from exo_graph.codecs import EffortCommandCodec, Float64MultiArrayCodec, JointStateDecoder
 from exo_graph.runtime import (all_acknowledged, declare_realtime, declare_scenario,
                                log_outcome, ProcessExit, run_nodes)
+from exo_graph.stamps import time_msg
 from exo_graph.throttle import shorten, Throttle
 
 #: At most one line per this many seconds per cause of a per-message warning.
@@ -103,14 +118,16 @@ class JointControllerNode(Node):
         Gains table from :func:`exo_control.gains.load_gains`.
     parameter_overrides : list of Parameter
         Defaults that differ from rclpy's (sim time).
+    context : rclpy.context.Context, optional
+        The node's context (default: rclpy's default context).
 
     """
 
     def __init__(self, *, joint: str, controller: str, table: dict,
                  parameter_overrides: Optional[list] = None, scenario: str = DEFAULT_SCENARIO,
-                 mode: str = 'lockstep'):
+                 mode: str = 'lockstep', context=None):
         super().__init__(contract.controller_node_name(joint),
-                         parameter_overrides=parameter_overrides or [])
+                         parameter_overrides=parameter_overrides or [], context=context)
         self.joint = joint
         self.declare_parameter('max_state_age', 0.05, ParameterDescriptor(
             description='a state older than this (s of sim time, behind the newest state '
@@ -119,15 +136,20 @@ class JointControllerNode(Node):
             description='a state this far (s) beyond the received reference waits for the next '
                         'chunk; further beyond, the reference has run out: zero torque'))
         law_class = CONTROLLERS[controller]
-        overrides = {}
-        for name, key in law_class.gain_parameters().items():
-            self.declare_parameter(name, Parameter.Type.DOUBLE, ParameterDescriptor(
-                description=f'override of the gains YAML "{key}" for this joint',
-                dynamic_typing=False))
+        self._gain_parameters = law_class.gain_parameters()
+        for name, key in self._gain_parameters.items():
             try:
-                overrides[key] = float(self.get_parameter(name).value)
-            except ParameterUninitializedException:
-                pass  # not overridden: the YAML value stands
+                self.declare_parameter(name, Parameter.Type.DOUBLE, ParameterDescriptor(
+                    description=f'override of the gains YAML "{key}" for this joint (may be '
+                                'set while running: the next step uses it)',
+                    dynamic_typing=False))
+            except InvalidParameterTypeException as exc:  # e.g. gain_kp:=4 (an integer)
+                got = re.search(r"to '(.*)' of type '(\w+)'", str(exc.args[0]))
+                got = f'{got.group(1)[:200]} ({got.group(2).lower()})' if got else \
+                    shorten(str(exc.args[0]))
+                raise ValueError(f'parameter {name}: expected a double (e.g. 4.0), got '
+                                 f'{got}') from None
+        overrides = self._gain_values()  # not overridden: the YAML value stands
         self.body_mass = _positive_param(self, 'body_mass', 75.0,
                                          "wearer's mass (kg) of the model of the TDE check")
         self.body_height = _positive_param(self, 'body_height', 1.75,
@@ -139,6 +161,12 @@ class JointControllerNode(Node):
         self.law = make_controller(controller, gains_for(controller, joint, table,
                                                          overrides or None))
         self.controller_name = controller
+        self._table = table
+        #: gains a live set validated, applied by the next state the law answers:
+        #: ``(gains, {parameter: value})``; None when there are none (the per-step test)
+        self._new_gains = None
+        #: J of the law's start-up checks (kg m^2; set by :func:`run_startup_checks`)
+        self.inertia: Optional[float] = None
         self.reference = ReferenceBuffer()
         self._column: Optional[int] = None
         self._state_index = {}
@@ -155,11 +183,77 @@ class JointControllerNode(Node):
         self.state_pub = self.create_publisher(Float64MultiArray,
                                                contract.controller_state_topic(joint),
                                                graph_qos.CONTROLLER_STATE_QOS)
+        self.gain_pub = self.create_publisher(ParameterEvent, contract.gain_changes_topic(joint),
+                                              graph_qos.GAIN_CHANGES_QOS)
         self._states_always = mode == 'lockstep'
         self._readers_asked = 0
         self._has_readers = False
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(f'{controller} controller for {joint} ready '
                                f'(gains: {self.law.gains})')
+
+    # ------------------------------------------------------------------ live gains
+    def _gain_values(self) -> Dict[str, float]:
+        """Gain key -> value of every ``gain_<key>`` parameter that has a value."""
+        out = {}
+        for name, key in self._gain_parameters.items():
+            try:
+                out[key] = float(self.get_parameter(name).value)
+            except ParameterUninitializedException:
+                continue
+        return out
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        """
+        Validate a live set of ``gain_<key>`` parameters; keep the new gains for the next step.
+
+        The gains are built as at start (:func:`exo_control.gains.gains_for` with every gain
+        parameter that has a value, the set ones replacing theirs); a value the law refuses is
+        refused with the reason (the gains in use stay). rclpy has already checked the type
+        (double) before this callback runs.
+        """
+        names = self._gain_parameters
+        changed = {p.name: p.value for p in params if p.name in names}
+        if not changed:
+            return SetParametersResult(successful=True)
+        values = self._gain_values()
+        values.update({names[name]: value for name, value in changed.items()})
+        try:
+            gains = gains_for(self.controller_name, self.joint, self._table, values)
+        except GainsError as exc:
+            what = ', '.join(f'{name} = {value!r}' for name, value in changed.items())
+            self._warn('gain_refused', f'refusing {what}: {exc} (the gains in use stay)')
+            return SetParametersResult(successful=False, reason=str(exc))
+        if self._new_gains is not None:  # two sets before one step: one change, both values
+            changed = {**self._new_gains[1], **changed}
+        self._new_gains = (gains, changed)
+        return SetParametersResult(successful=True)
+
+    def _apply_gains(self, stamp: int) -> None:
+        """Retune the law with the pending gains from the state ``stamp`` on; log, publish."""
+        gains, changed = self._new_gains
+        self._new_gains = None
+        self.law.retune(gains)
+        event = ParameterEvent(stamp=time_msg(stamp), node=self.get_fully_qualified_name())
+        event.changed_parameters = [Parameter(name, Parameter.Type.DOUBLE, value)
+                                    .to_parameter_msg() for name, value in changed.items()]
+        self.gain_pub.publish(event)
+        what = ', '.join(f'{name} = {value!r}' for name, value in changed.items())
+        self.get_logger().info(f'{what} from step {stamp // contract.STEP_NS} '
+                               f'(t = {stamp / 1e9:.3f} s)')
+        self.log_checks(gains)
+
+    def log_checks(self, gains) -> None:
+        """Log the law's start-up checks of ``gains`` (info when one holds, else a warning)."""
+        law = type(self.law)
+        if law.needs_joint_inertia and self.inertia is None:
+            return  # J not known (run_startup_checks gives it)
+        context = _INERTIA_CONTEXT.format(mass=self.body_mass, height=self.body_height)
+        for check in law.startup_checks(gains, self.inertia, joint=self.joint, context=context):
+            if check.ok:
+                self.get_logger().info(check.message)
+            else:
+                self.get_logger().warning(check.message)
 
     # ------------------------------------------------------------------ inputs
     def on_chunk(self, chunk: Chunk) -> None:
@@ -208,6 +302,8 @@ class JointControllerNode(Node):
             reference.lookup(stamp, self._column)
         decision = self.guard.check(stamp, q, qdot, ref, covered, self.now_ns)
         if type(decision) is Step:
+            if self._new_gains is not None:  # a live gain change: from this step on
+                self._apply_gains(stamp)
             if decision.recovered_from is not None:
                 self.get_logger().info(f'inputs good again after: {decision.recovered_from}; '
                                        'resetting the law')
@@ -428,20 +524,14 @@ def run_startup_checks(nodes) -> None:
     inertia: Dict[Tuple[float, float, str], Dict[str, float]] = {}
     for node in nodes:
         law = type(node.law)
-        j = None
         if law.needs_joint_inertia:
             key = (node.body_mass, node.body_height, node.scenario)
             if key not in inertia:
                 inertia[key] = joint_inertia(ACTUATED_JOINTS, body_mass=node.body_mass,
                                              body_height=node.body_height,
                                              scenario=node.scenario)
-            j = inertia[key][node.joint]
-        context = _INERTIA_CONTEXT.format(mass=node.body_mass, height=node.body_height)
-        for check in law.startup_checks(node.law.gains, j, joint=node.joint, context=context):
-            if check.ok:
-                node.get_logger().info(check.message)
-            else:
-                node.get_logger().warning(check.message)
+            node.inertia = inertia[key][node.joint]  # also for the checks of live gains
+        node.log_checks(node.law.gains)
 
 
 def _bootstrap_parameters(args, overrides):
@@ -507,14 +597,20 @@ def _bootstrap_parameters(args, overrides):
     return Bootstrap(joints, controller, scenario.name, gains_file, mode, rt, gate)
 
 
-def _check_gain_parameters(controller: str, overrides) -> None:
+def _check_gain_parameters(controller: str, overrides, node_name: str = 'mfanftsmc_node') \
+        -> None:
     """
-    Reject a ``gain_<key>`` set on the command line for a key the law does not declare.
+    Reject a ``gain_<key>`` given for a key the law does not declare.
 
-    An undeclared ROS parameter would otherwise be ignored without a word.
+    An undeclared ROS parameter would otherwise be ignored without a word. A probe node named
+    ``node_name`` sees what the command line and the params files give a node of that name: the
+    process's bootstrap name (every node's parameters: ``-p gain_kp:=``, ``/**``), or a joint
+    node's (``-p mfanftsmc_<joint>:gain_kp:=``, a ``mfanftsmc_<joint>`` section), whose stray
+    gains are named ``<node>:<parameter>``.
     """
-    probe = Node('mfanftsmc_node', parameter_overrides=overrides,
-                 automatically_declare_parameters_from_overrides=True)
+    probe = Node(node_name, parameter_overrides=overrides,
+                 automatically_declare_parameters_from_overrides=True,
+                 start_parameter_services=False, enable_rosout=False)
     try:
         given = sorted(n for n in probe.list_parameters([], 1).names if n.startswith('gain_'))
     finally:
@@ -522,8 +618,9 @@ def _check_gain_parameters(controller: str, overrides) -> None:
     declared = CONTROLLERS[controller].gain_parameters()
     stray = [n for n in given if n not in declared]
     if stray:
-        raise ValueError(f'parameter {stray[0]}: law {controller} has no such gain (its gain '
-                         f'parameters: {", ".join(declared)})')
+        where = '' if node_name == 'mfanftsmc_node' else f'{node_name}:'
+        raise ValueError(f'parameter {where}{stray[0]}: law {controller} has no such gain (its '
+                         f'gain parameters: {", ".join(declared)})')
 
 
 class Bootstrap(NamedTuple):
@@ -546,6 +643,8 @@ def build_nodes(args, exit_: ProcessExit):
     garbage collector is disabled for the rest of the process.
     """
     boot = _bootstrap_parameters(args, [])
+    for joint in boot.joints:  # a stray gain given for one joint's node only
+        _check_gain_parameters(boot.controller, [], contract.controller_node_name(joint))
     table = load_gains(boot.gains_file)
     nodes = [JointControllerNode(joint=j, controller=boot.controller, table=table,
                                  scenario=boot.scenario, mode=boot.mode)
@@ -577,8 +676,8 @@ def _flush(nodes) -> None:
     The launch stops the controllers right after the simulator's last step; a recorder still
     catching up would otherwise lose the end of the per-joint topics.
     """
-    all_acknowledged([pub for node in nodes for pub in (node.cmd_pub, node.state_pub)],
-                     ACK_TIMEOUT_S)
+    all_acknowledged([pub for node in nodes
+                      for pub in (node.cmd_pub, node.state_pub, node.gain_pub)], ACK_TIMEOUT_S)
 
 
 def main(args=None) -> int:
