@@ -19,7 +19,11 @@ What it does, in sim time and in lockstep:
    the gait node does), ``/clock`` = stamp k and the recorded ``/joint_states`` bytes (raw,
    unchanged), waits for every joint's ``/<joint>/effort_command`` stamped k and compares its
    effort with the recorded one: the float64 bit patterns by default (``--tolerance 0``), else
-   ``|recorded - replayed| <= tolerance``;
+   ``|recorded - replayed| <= tolerance``; a live gain change the bag records for step k
+   (``/<joint>/gain_changes``, stamped with the first state the new gains answered) is first
+   set on the joint's fresh controller through its ``set_parameters_atomically`` service, and
+   step k's state is published once every such set has succeeded, so the new gains take
+   effect at the same step as in the recorded run (a refused set ends the replay, exit 1);
 4. on the first difference prints one line (step, sim time, joint, recorded and replayed
    values), stops the controllers (SIGINT) and exits 1; when every step is equal prints a
    summary (steps, joints, max abs difference) and exits 0.
@@ -40,7 +44,8 @@ The reference, in this order of preference:
   law is refused with a message asking for ``--switch-at``.
 
 Exit codes: 0 all equal; 1 a difference, a controller that does not answer within
-``--timeout`` (naming the joints), or a controller layer that never became ready / died;
+``--timeout`` (naming the joints) or refuses a recorded gain change, or a controller layer that
+never became ready / died;
 2 bad input (missing, truncated, non-MCAP or non-ros2 bag, no ``/joint_states`` or effort
 commands, unknown controller or joint, bad option), one line, no traceback; 130 interrupted.
 The process uses the ``ROS_DOMAIN_ID`` of its environment, and so does the controller process
@@ -112,6 +117,9 @@ class Recording:
         ``recorded``, ``regenerated`` or ``controller_state``.
     notes : list of str
         Things worth telling the user (e.g. steps left out at the end).
+    gain_changes : dict
+        Step index -> ``{joint: [rcl_interfaces/msg/Parameter, ...]}``: the recorded live gain
+        changes that took effect at that step (``/<joint>/gain_changes``).
 
     """
 
@@ -122,6 +130,7 @@ class Recording:
     chunks: List[Tuple[int, int, object]]
     reference: str
     notes: List[str] = field(default_factory=list)
+    gain_changes: Dict[int, Dict[str, list]] = field(default_factory=dict)
 
     @property
     def joints(self) -> Tuple[str, ...]:
@@ -206,7 +215,7 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
         topics = reader.topics
         selected = _select_joints(path, topics, joints)
         mode, has_reference = _reference_mode(path, topics, switch_at, controller)
-        steps, efforts, ctrl_rows, cmd_order, raw_chunks = _read_messages(
+        steps, efforts, ctrl_rows, cmd_order, raw_chunks, gain_events = _read_messages(
             reader, path, topics, selected, mode, has_reference)
 
     n, notes = _answered_prefix(path, steps, efforts, selected)
@@ -214,6 +223,8 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
     recording = Recording(path, stamps, [data for _, data in steps[:n]],
                           {j: [efforts[j][s] for s in stamps] for j in selected}, [], mode,
                           notes)
+    recording.gain_changes = _gain_changes(path, stamps, [s for s, _ in steps], gain_events,
+                                           notes)
     if mode == 'recorded':
         recording.chunks = _recorded_chunks(path, raw_chunks)
     else:
@@ -257,6 +268,7 @@ def _select_joints(path, topics, joints) -> List[str]:
                     contract.EFFORT_COMMAND_TYPE)
         _check_type(path, topics, contract.controller_state_topic(j),
                     contract.CONTROLLER_STATE_TYPE)
+        _check_type(path, topics, contract.gain_changes_topic(j), contract.GAIN_CHANGES_TYPE)
     return selected
 
 
@@ -286,14 +298,22 @@ def _reference_mode(path, topics, switch_at, controller) -> Tuple[str, bool]:
 
 
 def _read_messages(reader, path, topics, selected, mode, has_reference):
-    """Return ``(steps, efforts, controller_state rows, command order, reference chunks)``."""
+    """
+    Return the recorded messages a replay needs.
+
+    ``(steps, efforts, controller_state rows, command order, reference chunks, gain changes)``,
+    the gain changes as ``(stamp, joint, ParameterEvent)`` in recorded order.
+    """
+    from rcl_interfaces.msg import ParameterEvent
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
     from exo_bag import BagError
     from exo_graph import contract
     state_topics = {contract.controller_state_topic(j): j for j in selected}
     cmd_topics = {contract.effort_command_topic(j): j for j in selected}
-    wanted = [contract.JOINT_STATES_TOPIC, *cmd_topics]
+    gain_topics = {contract.gain_changes_topic(j): j for j in selected
+                   if contract.gain_changes_topic(j) in topics}
+    wanted = [contract.JOINT_STATES_TOPIC, *cmd_topics, *gain_topics]
     if has_reference:
         wanted.append(contract.REFERENCE_TOPIC)
     if mode != 'recorded':
@@ -303,12 +323,17 @@ def _read_messages(reader, path, topics, selected, mode, has_reference):
     ctrl_rows: Dict[str, List[bytes]] = {j: [] for j in selected}
     cmd_order: Dict[str, List[int]] = {j: [] for j in selected}
     raw_chunks: List[bytes] = []
+    gain_events: List[tuple] = []
     try:
         for message in reader.messages(topics=wanted):
             topic = message.topic
             if topic == contract.JOINT_STATES_TOPIC:
                 msg = deserialize_message(message.data, JointState)
                 steps.append((_stamp_of(msg.header), message.data))
+            elif topic in gain_topics:
+                event = deserialize_message(message.data, ParameterEvent)
+                gain_events.append((event.stamp.sec * 1_000_000_000 + event.stamp.nanosec,
+                                    gain_topics[topic], event))
             elif topic in cmd_topics:
                 joint = cmd_topics[topic]
                 msg = deserialize_message(message.data, JointState)
@@ -328,7 +353,43 @@ def _read_messages(reader, path, topics, selected, mode, has_reference):
         raise
     except Exception as err:  # noqa: BLE001 - undecodable CDR
         raise ReplayError(f'{path}: a recorded message cannot be decoded ({err})') from None
-    return steps, efforts, ctrl_rows, cmd_order, raw_chunks
+    return steps, efforts, ctrl_rows, cmd_order, raw_chunks, gain_events
+
+
+def _gain_changes(path, stamps, all_stamps, events, notes) -> Dict[int, Dict[str, list]]:
+    """
+    Step index -> ``{joint: [Parameter msg, ...]}`` of the recorded gain changes.
+
+    A change stamped with a recorded state after the replayed steps is left out (a note); one
+    whose stamp is no recorded state is bad input. Two events of one joint for one step (not
+    written by the controller node, which sends one) merge, the later values winning.
+    """
+    from rcl_interfaces.msg import ParameterType
+    from exo_graph import contract
+    index = {stamp: k for k, stamp in enumerate(stamps)}
+    recorded = set(all_stamps)
+    out: Dict[int, Dict[str, dict]] = {}
+    left_out = 0
+    for stamp, joint, event in events:
+        topic = contract.gain_changes_topic(joint)
+        if stamp not in recorded:
+            raise ReplayError(f'{path}: a {topic} message is stamped t = {_fmt_t(stamp)}, '
+                              'which is no recorded /joint_states')
+        if stamp not in index:
+            left_out += 1
+            continue
+        params = list(event.new_parameters) + list(event.changed_parameters)
+        for param in params:
+            if param.value.type != ParameterType.PARAMETER_DOUBLE:
+                raise ReplayError(f'{path}: a {topic} message sets {param.name} to a value of '
+                                  f'type {param.value.type}, not a double')
+        out.setdefault(index[stamp], {}).setdefault(joint, {}).update(
+            {param.name: param for param in params})
+    if left_out:
+        notes.append(f'{left_out} recorded gain change(s) after the replayed steps: not '
+                     'applied')
+    return {k: {j: list(params.values()) for j, params in by_joint.items()}
+            for k, by_joint in sorted(out.items())}
 
 
 def _answered_prefix(path, steps, efforts, selected) -> Tuple[int, List[str]]:

@@ -13,6 +13,7 @@ import os
 import time
 from typing import Dict, List, Optional
 
+from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -58,6 +59,18 @@ class ReplayNode(Node):
                                                graph_qos.JOINT_STATES_QOS)
         self.ref_pub = self.create_publisher(JointTrajectory, contract.REFERENCE_TOPIC,
                                              graph_qos.REFERENCE_QOS)
+        #: joints whose recorded gain changes are set through their node's parameter service
+        self.param_clients = {}
+        for joint in sorted({j for by_joint in recording.gain_changes.values()
+                             for j in by_joint}):
+            node = contract.controller_node_name(joint)
+            self.param_clients[joint] = self.create_client(
+                SetParametersAtomically, f'/{node}/set_parameters_atomically')
+        #: step whose recorded gain changes have been set (-1: none yet)
+        self.gains_set_for = -1
+        #: joint -> pending set_parameters_atomically future of the current step
+        self.setting: Dict[str, object] = {}
+        self.gain_changes_applied = 0
         self.cmd_subs = {}
         for joint in self.joints:
             self.cmd_subs[joint] = self.create_subscription(
@@ -85,7 +98,8 @@ class ReplayNode(Node):
         """
         controllers, processes = missing_controllers(
             self, self.joints, (contract.JOINT_STATES_TOPIC, contract.REFERENCE_TOPIC))
-        missing = [j for j in self.joints if self.cmd_subs[j].get_publisher_count() < 1]
+        missing = [j for j in self.joints if self.cmd_subs[j].get_publisher_count() < 1
+                   or (j in self.param_clients and not self.param_clients[j].service_is_ready())]
         if controllers or (not missing and (
                 self.state_pub.get_subscription_count() < processes
                 or self.ref_pub.get_subscription_count() < processes)):
@@ -107,6 +121,10 @@ class ReplayNode(Node):
 
     # -------------------------------------------------------------- stepping
     def _publish_step(self, k: int) -> None:
+        changes = self.rec.gain_changes.get(k)
+        if changes and self.gains_set_for != k:
+            self._set_gains(k, changes)  # step k is published once every set succeeded
+            return
         stamp = self.rec.stamps[k]
         chunks = self.rec.chunks
         while self.next_chunk < len(chunks) and \
@@ -119,6 +137,43 @@ class ReplayNode(Node):
         self._clock_msg.clock = time_msg(stamp)
         self.clock_pub.publish(self._clock_msg)
         self.state_pub.publish(self.rec.states[k])
+
+    def _set_gains(self, k: int, changes: Dict[str, list]) -> None:
+        """Set step k's recorded gain changes on the controllers (one atomic set per joint)."""
+        self.k = k
+        self.answers = {}
+        self.step_started = time.monotonic()
+        self.setting = {}
+        for joint, params in changes.items():
+            what = ', '.join(f'{p.name} = {p.value.double_value!r}' for p in params)
+            self.get_logger().info(f'step {k} (t = {_fmt_t(self.rec.stamps[k])}): setting the '
+                                   f'recorded gain change of {joint}: {what}')
+            future = self.param_clients[joint].call_async(
+                SetParametersAtomically.Request(parameters=params))
+            self.setting[joint] = future
+        for joint, future in list(self.setting.items()):
+            future.add_done_callback(lambda f, joint=joint: self._on_set_result(k, joint, f))
+
+    def _on_set_result(self, k: int, joint: str, future) -> None:
+        if self.outcome is not None or k != self.k or joint not in self.setting:
+            return
+        try:
+            result = future.result().result
+        except Exception as err:  # noqa: BLE001 - a cancelled or failed request
+            result = None
+            reason = str(err) or type(err).__name__
+        else:
+            reason = result.reason
+        if result is None or not result.successful:
+            self._finish(1, f'{PROG}: error: the controller of {joint} refused the recorded '
+                            f'gain change of step {k} (t = {_fmt_t(self.rec.stamps[k])}): '
+                            f'{reason}')
+            return
+        del self.setting[joint]
+        self.gain_changes_applied += 1
+        if not self.setting:
+            self.gains_set_for = k
+            self._publish_step(k)
 
     def _on_command(self, joint: str, msg) -> None:
         if self.outcome is not None or self.k < 0:
@@ -153,10 +208,12 @@ class ReplayNode(Node):
             wall = time.monotonic() - self.wall0
             how = 'bit for bit' if self.tolerance == 0.0 else \
                 f'within tolerance {self.tolerance:g}'
+            gains = f'gain changes applied: {self.gain_changes_applied}; ' \
+                if self.gain_changes_applied else ''
             self._finish(0, f'{PROG}: OK: {k + 1} steps x {len(self.joints)} joints equal '
                             f'{how} to {self.rec.path}; max abs difference '
-                            f'{self.max_diff:.6g}; reference: {self.rec.reference}; wall '
-                            f'{wall:.1f} s ({(k + 1) / max(wall, 1e-9):.0f} steps/s)',
+                            f'{self.max_diff:.6g}; reference: {self.rec.reference}; {gains}'
+                            f'wall {wall:.1f} s ({(k + 1) / max(wall, 1e-9):.0f} steps/s)',
                          verdict=True)
             return
         self._publish_step(k + 1)
@@ -182,6 +239,12 @@ class ReplayNode(Node):
                 self._finish(1, f'{PROG}: error: the controllers of '
                                 f'{", ".join(missing)} were not discovered within '
                                 f'{self.startup_timeout_s:g} s')
+            return
+        if now - self.step_started > self.timeout_s and self.setting:
+            self._finish(1, f'{PROG}: error: no answer to the recorded gain change of step '
+                            f'{self.k} (t = {_fmt_t(self.rec.stamps[self.k])}) from the '
+                            f'parameter service of {", ".join(sorted(self.setting))} within '
+                            f'{self.timeout_s:g} s')
             return
         if now - self.step_started > self.timeout_s:
             missing = [j for j in self.joints if j not in self.answers]
