@@ -17,6 +17,7 @@ import importlib
 import signal
 import sys
 import threading
+import traceback
 from typing import Callable, List, Optional, Sequence
 
 import yaml
@@ -353,6 +354,13 @@ def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
         executor.shutdown()
     except KeyboardInterrupt:
         pass
+    except Exception:  # noqa: BLE001 - an unexpected error
+        if not _ENTRY['deferred']:
+            raise
+        # _end_process below ends the process at once: print what Python would have, exit 1
+        # (it used to end an executable with exit 0 and nothing printed)
+        traceback.print_exc()
+        code = 1
     finally:
         if _ENTRY['deferred']:
             _end_process(code)
