@@ -184,6 +184,55 @@ def _controller_state(q_d, qdot_d):
     return controller_state_msg(StepRecord(q_d, qdot_d, *([0.0] * 9)))
 
 
+def _gain_event(stamp, **values):
+    from rcl_interfaces.msg import ParameterEvent
+    from rclpy.parameter import Parameter
+    from exo_graph.stamps import time_msg
+    params = [Parameter(k, value=v).to_parameter_msg() for k, v in values.items()]
+    return ParameterEvent(stamp=time_msg(stamp), node='/mfanftsmc_left_knee_fe',
+                          changed_parameters=params)
+
+
+def test_recording_keeps_the_gain_changes_of_the_replayed_steps(tmp_path):
+    from exo_control.messages import effort_command_msg
+    from exo_sim.messages import joint_state_msg
+    topic = contract.gain_changes_topic('left_knee_fe')
+
+    def bag(name, *events):
+        path = tmp_path / name
+        with BagWriter(path) as writer:
+            for k in range(5):
+                stamp = k * 1_000_000
+                writer.write_message('/joint_states', joint_state_msg(
+                    stamp, ['left_knee_fe'], [0.0], [0.0], [0.0]), stamp)
+                if k < 3:
+                    writer.write_message('/left_knee_fe/effort_command',
+                                         effort_command_msg(stamp, 'left_knee_fe', 0.0), stamp)
+                    writer.write_message('/left_knee_fe/controller_state',
+                                         _controller_state(0.0, 0.0), stamp)
+            for event in events:
+                writer.write_message(topic, event, 0)
+        return path
+
+    rec = replay.load_recording(bag('ok.mcap', _gain_event(1_000_000, gain_kp=4.0),
+                                    _gain_event(1_000_000, gain_ki=0.5, gain_kp=5.0),
+                                    _gain_event(4_000_000, gain_kp=6.0)), controller='mfc')
+    assert list(rec.gain_changes) == [1] and list(rec.gain_changes[1]) == ['left_knee_fe']
+    # two events of one step merge, the later value winning
+    assert [(p.name, p.value.double_value) for p in rec.gain_changes[1]['left_knee_fe']] == [
+        ('gain_kp', 5.0), ('gain_ki', 0.5)]
+    assert '1 recorded gain change(s) after the replayed steps: not applied' in rec.notes
+    assert replay.load_recording(bag('none.mcap'), controller='mfc').gain_changes == {}
+    with pytest.raises(replay.ReplayError, match=r'gain_changes message is stamped t = 0\.0025 '
+                                                 r's, which is no recorded /joint_states'):
+        replay.load_recording(bag('off.mcap', _gain_event(2_500_000, gain_kp=4.0)),
+                              controller='mfc')
+    with pytest.raises(replay.ReplayError, match='sets gain_kp to a value of type 2, not a '
+                                                 'double'):
+        replay.load_recording(bag('int.mcap', _gain_event(1_000_000, gain_kp=4)),
+                              controller='mfc')
+
+
 # -------------------------------------------------------------------------------------------
 # bad input: exit 2, one line naming the file or option, no traceback, no DDS
 # -------------------------------------------------------------------------------------------

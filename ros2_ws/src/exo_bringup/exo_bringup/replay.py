@@ -373,8 +373,8 @@ def _gain_changes(path, stamps, all_stamps, events, notes) -> Dict[int, Dict[str
     for stamp, joint, event in events:
         topic = contract.gain_changes_topic(joint)
         if stamp not in recorded:
-            raise ReplayError(f'{path}: a {topic} message is stamped t = {_fmt_t(stamp)}, '
-                              'which is no recorded /joint_states')
+            raise ReplayError(f'{path}: a {topic} message is stamped t = {stamp / 1e9:.9g} '
+                              's, which is no recorded /joint_states')
         if stamp not in index:
             left_out += 1
             continue
