@@ -357,8 +357,8 @@ def run_nodes(build: Callable[[Optional[Sequence[str]], ProcessExit], list],
     except Exception:  # noqa: BLE001 - an unexpected error
         if not _ENTRY['deferred']:
             raise
-        # _end_process below ends the process at once: print what Python would have, exit 1
-        # (it used to end an executable with exit 0 and nothing printed)
+        # _end_process below ends the process at once, before Python could report the error:
+        # print it as Python would, and exit 1 as Python would
         traceback.print_exc()
         code = 1
     finally:
