@@ -62,11 +62,15 @@ def live_run(tmp_path_factory, request):
                 result = _wait(client.set_parameters(
                     [Parameter(name, Parameter.Type.DOUBLE, value)]), observer, name)
                 refused[name] = result.results[0]
+            # the project's `ros2 param`: a refused set (exit 1, the node's reason) ...
+            cli = {'set': _ros2('param', 'set', '/' + NODE, 'gain_kp', '-2.0')}
             accepted = _wait(client.set_parameters_atomically(
                 [Parameter('gain_kp', Parameter.Type.DOUBLE, 4.0),
                  Parameter('gain_ki', Parameter.Type.DOUBLE, 0.5)]), observer, 'the set').result
             observer.wait_until(lambda: observer.get(TOPIC), DEADLINE, f'a {TOPIC} message')
             (event,) = observer.get(TOPIC)
+            # ... and the value the node holds now
+            cli['get'] = _ros2('param', 'get', '/' + NODE, 'gain_kp')
             until = stamp_ns_of(event.stamp) / 1e9 + AFTER * 1e-3
             observer.wait_until(lambda: observer.sim_time() >= until, DEADLINE,
                                 f'sim time {until:.3f} s')
@@ -76,7 +80,18 @@ def live_run(tmp_path_factory, request):
             observer.close()
     run.assert_no_traceback()
     assert code == 0, run.output[-5000:]
-    return bag, run.output, refused, accepted, event
+    return bag, run.output, refused, accepted, event, cli
+
+
+def _ros2(*args):
+    """Run ``ros2 ARGS`` to its end: (exit code, stdout + stderr lines)."""
+    proc = Process(ROS2 + list(args), name='ros2 ' + ' '.join(args[:2]), new_session=True)
+    try:
+        code = proc.wait(DEADLINE)
+    finally:
+        proc.kill_group()
+    proc.assert_no_traceback()
+    return code, proc.lines
 
 
 def _replay(*args):
@@ -94,7 +109,7 @@ def _replay(*args):
 
 
 def test_bad_values_are_refused_and_the_change_takes_effect_at_a_step(live_run):
-    _, output, refused, accepted, event = live_run
+    _, output, refused, accepted, event, _ = live_run
     assert not refused['gain_kp'].successful
     assert refused['gain_kp'].reason == 'left_knee_fe: mfc: Kp must be >= 0, got -1.0'
     assert not refused['gain_ki'].successful and 'Ki must be finite' in refused['gain_ki'].reason
@@ -111,8 +126,17 @@ def test_bad_values_are_refused_and_the_change_takes_effect_at_a_step(live_run):
                      rf'\(t = {t} s\)', output), output[-3000:]
 
 
+def test_ros2_param_set_and_get_on_a_running_controller(live_run):
+    cli = live_run[-1]
+    code, lines = cli['set']
+    assert code == 1 and lines == [
+        'Setting parameter failed: left_knee_fe: mfc: Kp must be >= 0, got -2.0'], lines
+    code, lines = cli['get']
+    assert code == 0 and lines == ['Double value is: 4.0'], lines
+
+
 def test_the_bag_records_the_change_and_the_parameter_events(live_run):
-    bag, _, _, _, event = live_run
+    bag, _, _, _, event, _ = live_run
     with open_bag(bag) as reader:
         topics = reader.topics
         (data,) = [m.data for m in reader.messages(topics=[TOPIC])]
@@ -124,7 +148,7 @@ def test_the_bag_records_the_change_and_the_parameter_events(live_run):
 
 
 def test_replay_applies_the_recorded_change_at_its_step_bit_for_bit(live_run, ros_domain_id):
-    bag, _, _, _, event = live_run
+    bag, _, _, _, event, _ = live_run
     step = stamp_ns_of(event.stamp) // contract.STEP_NS
     code, verdict, output = _replay(bag)
     assert code == 0, output[-5000:]
@@ -137,7 +161,7 @@ def test_replay_applies_the_recorded_change_at_its_step_bit_for_bit(live_run, ro
 
 
 def test_replay_without_the_change_differs_at_its_step(live_run, ros_domain_id, tmp_path):
-    bag, _, _, _, event = live_run
+    bag, _, _, _, event, _ = live_run
     step = stamp_ns_of(event.stamp) // contract.STEP_NS
     stripped = tmp_path / 'stripped.mcap'
     with open_bag(bag) as reader, BagWriter(stripped) as writer:
