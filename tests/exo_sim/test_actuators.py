@@ -133,8 +133,11 @@ def test_bad_sources(tmp_path):
         load_actuator_config(tmp_path / 'missing.yaml')
     bad = tmp_path / 'bad.yaml'
     bad.write_text('drives: [unclosed\n')
-    with pytest.raises(ValueError, match='not valid YAML'):
+    with pytest.raises(ValueError, match='not valid YAML') as err:
         load_actuator_config(bad)
+    # one line, naming the file and where the YAML is wrong
+    assert str(err.value) == (f"actuator_config: {bad}: not valid YAML: expected ',' or ']', "
+                              "but got '<stream end>' (line 2, column 1)")
     listing = tmp_path / 'list.yaml'
     listing.write_text('- 1\n- 2\n')
     with pytest.raises(ValueError, match='mapping at the top level'):

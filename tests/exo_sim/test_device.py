@@ -173,9 +173,9 @@ def test_bad_device_files_are_one_line_naming_the_field(tmp_path, change, messag
 
 
 def test_unreadable_and_malformed_files(tmp_path):
-    with pytest.raises(ValueError, match=r'^device_config: cannot read .*nope.yaml: '):
+    with pytest.raises(ValueError, match=r'^device_config: .*nope.yaml: cannot read: '):
         load_device_config(tmp_path / 'nope.yaml')
     bad = tmp_path / 'bad.yaml'
     bad.write_text('drives: [1\n')
-    with pytest.raises(ValueError, match=r'^device_config: .*bad.yaml is not valid YAML'):
+    with pytest.raises(ValueError, match=r'^device_config: .*bad.yaml: not valid YAML: '):
         load_device_config(bad)

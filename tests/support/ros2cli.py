@@ -25,6 +25,23 @@ def run_ros2(*args, timeout=DEADLINE_S, **kwargs):
                           timeout=timeout, **kwargs)
 
 
+def run_all(*commands):
+    """Run several ``ros2`` commands at the same time; their CompletedProcess, in order."""
+    procs = [subprocess.Popen(ROS2 + [str(a) for a in cmd], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for cmd in commands]
+    try:
+        results = []
+        for proc in procs:
+            out, err = proc.communicate(timeout=DEADLINE_S)
+            results.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
+        return results
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+
+
 def assert_one_line_error(result, *fragments, code=2):
     """Exit ``code``, one line on stderr containing every fragment, no traceback."""
     assert result.returncode == code, (result.returncode, result.stdout, result.stderr)

@@ -5,14 +5,13 @@ endpoints; nothing here sleeps. The node must end with exit code 0 on SIGINT.
 """
 
 import pathlib
-import subprocess
 import sys
 import time
 
 import pytest
 
 from procs import Process
-from ros2cli import DEADLINE_S, ROS2, assert_one_line_error
+from ros2cli import assert_one_line_error, DEADLINE_S, run_all
 
 pytestmark = pytest.mark.integration
 
@@ -54,23 +53,6 @@ def talker(module_ros_domain_id):
         process.assert_no_traceback()
     finally:
         process.kill_group()
-
-
-def run_all(*commands):
-    """Run several ``ros2`` commands at the same time; their CompletedProcess, in order."""
-    procs = [subprocess.Popen(ROS2 + [str(a) for a in cmd], stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True) for cmd in commands]
-    try:
-        results = []
-        for proc in procs:
-            out, err = proc.communicate(timeout=DEADLINE_S)
-            results.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
-        return results
-    finally:
-        for proc in procs:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
 
 
 def test_node_info_lists_every_endpoint_by_kind(talker):

@@ -6,7 +6,6 @@ they do not depend on each other. The node must end with exit code 0 on SIGINT.
 """
 
 import pathlib
-import subprocess
 import sys
 import time
 
@@ -14,29 +13,12 @@ import pytest
 import yaml
 
 from procs import Process
-from ros2cli import DEADLINE_S, ROS2, assert_one_line_error, run_ros2
+from ros2cli import assert_one_line_error, DEADLINE_S, run_all, run_ros2
 
 pytestmark = pytest.mark.integration
 
 TALKER = pathlib.Path(__file__).resolve().parent / 'param_talker.py'
 NODE = '/param_talker'
-
-
-def run_all(*commands):
-    """Run several ``ros2`` commands at the same time; their CompletedProcess, in order."""
-    procs = [subprocess.Popen(ROS2 + [str(a) for a in cmd], stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True) for cmd in commands]
-    try:
-        results = []
-        for proc in procs:
-            out, err = proc.communicate(timeout=DEADLINE_S)
-            results.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
-        return results
-    finally:
-        for proc in procs:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
 
 
 # -- value conversions (no ROS graph) -------------------------------------------------------

@@ -7,13 +7,12 @@ run at the same time; nothing here sleeps. The node must end with exit code 0 on
 
 import pathlib
 import re
-import subprocess
 import sys
 
 import pytest
 
 from procs import Process
-from ros2cli import DEADLINE_S, ROS2, assert_one_line_error
+from ros2cli import assert_one_line_error, run_all
 
 pytestmark = pytest.mark.integration
 
@@ -34,23 +33,6 @@ ENDPOINT_LINES = [
     r'  Liveliness: AUTOMATIC',
     r'  Liveliness lease duration: Infinite',
 ]
-
-
-def run_all(*commands):
-    """Run several ``ros2`` commands at the same time; their CompletedProcess, in order."""
-    procs = [subprocess.Popen(ROS2 + [str(a) for a in cmd], stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True) for cmd in commands]
-    try:
-        results = []
-        for proc in procs:
-            out, err = proc.communicate(timeout=DEADLINE_S)
-            results.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
-        return results
-    finally:
-        for proc in procs:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
 
 
 def assert_endpoint(lines, **fields):

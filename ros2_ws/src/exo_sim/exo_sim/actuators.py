@@ -39,9 +39,9 @@ from types import MappingProxyType
 from typing import Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
-import yaml
 
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, finite_number
+from exo_sim.config_source import read_mapping
 
 PACKAGE = 'exo_sim'
 #: File name of the default actuator configuration in ``share/exo_sim/config``.
@@ -233,23 +233,8 @@ def load_actuator_config(source: Union[None, PathLike, Mapping] = None) -> Actua
         or out of range; the message names the source, the joint and the field.
 
     """
-    if source is None or isinstance(source, (str, Path)):
-        path = Path(source) if source is not None else default_config_path()
-        label = str(path)
-        try:
-            with path.open('r', encoding='utf-8') as stream:
-                data = yaml.safe_load(stream)
-        except OSError as exc:
-            raise ValueError(f'actuator_config: cannot read {path}: {exc.strerror}') from exc
-        except yaml.YAMLError as exc:
-            raise ValueError(f'actuator_config: {path} is not valid YAML: {exc}') from exc
-    elif isinstance(source, Mapping):
-        label, data = '<dict>', source
-    else:
-        raise ValueError('actuator_config: expected None, a path or a mapping, '
-                         f'got {type(source).__name__}')
-    if not isinstance(data, Mapping):
-        raise ValueError(f'actuator_config: {label}: expected a mapping at the top level')
+    label, data = read_mapping(source, parameter='actuator_config',
+                               default=default_config_path())
     where = f'actuator_config: {label}'
     unknown = sorted(set(map(str, data)) - {'drives', 'passive'})
     if unknown:

@@ -32,9 +32,8 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping, Sequence, Tuple, Union
 
-import yaml
-
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, finite_number
+from exo_sim.config_source import read_mapping
 
 __all__ = ['DriveDevice', 'DeviceConfig', 'load_device_config', 'DriveSensing',
            'DriveActuation', 'stick_slip_arrays', 'ENCODER_BITS_RANGE']
@@ -190,25 +189,9 @@ def load_device_config(source: Union[None, PathLike, Mapping] = None) -> DeviceC
         negative delay, a breakaway below the sliding friction, ...).
 
     """
-    if source is None or isinstance(source, (str, Path)):
-        path = Path(source) if source is not None else default_device_path()
-        label = str(path)
-        try:
-            with path.open('r', encoding='utf-8') as stream:
-                data = yaml.safe_load(stream)
-        except OSError as exc:
-            raise ValueError(f'device_config: cannot read {path}: {exc.strerror}') from None
-        except yaml.YAMLError as exc:
-            detail = ' '.join(str(exc).split())
-            raise ValueError(f'device_config: {path} is not valid YAML: {detail}') from None
-    elif isinstance(source, Mapping):
-        label, data = '<dict>', source
-    else:
-        raise ValueError('device_config: expected None, a path or a mapping, '
-                         f'got {type(source).__name__}')
+    label, data = read_mapping(source, parameter='device_config',
+                               default=default_device_path())
     where = f'device_config: {label}'
-    if not isinstance(data, Mapping):
-        raise ValueError(f'{where}: expected a mapping at the top level')
     unknown = sorted(set(map(str, data)) - {'drives'})
     if unknown:
         raise ValueError(f'{where}: unknown top-level key(s) {", ".join(unknown)} (known: '

@@ -33,9 +33,9 @@ from types import MappingProxyType
 from typing import Dict, Mapping, NamedTuple, Sequence, Tuple, Union
 
 import numpy as np
-import yaml
 
 from exo_description.model import ALL_JOINTS, finite_number, SIDES
+from exo_sim.config_source import read_mapping
 
 __all__ = ['DEFAULT_CONFIG_NAME', 'PASSIVE_JOINT_TYPES', 'WEARER_JOINTS', 'CalibrationParameters',
            'ReflexCalibration', 'ReflexParameters', 'Wearer', 'WearerConfig',
@@ -283,14 +283,6 @@ def _spastic_legs(value, where: str) -> Tuple[str, ...]:
     return tuple(s for s in SIDES if s in value)
 
 
-def _yaml_error(exc: yaml.YAMLError) -> str:
-    problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
-    mark = getattr(exc, 'problem_mark', None)
-    if mark is not None:
-        return f'{problem} (line {mark.line + 1}, column {mark.column + 1})'
-    return problem
-
-
 def load_wearer_config(source: Union[None, PathLike, Mapping] = None) -> WearerConfig:
     """
     Read and check a wearer configuration.
@@ -317,25 +309,9 @@ def load_wearer_config(source: Union[None, PathLike, Mapping] = None) -> WearerC
         unknown, or the calibration has no solution (see :func:`calibrate_reflex_gain`).
 
     """
-    if source is None or isinstance(source, (str, Path)):
-        path = Path(source) if source is not None else default_config_path()
-        label = str(path)
-        try:
-            with path.open('r', encoding='utf-8') as stream:
-                data = yaml.safe_load(stream)
-        except OSError as exc:
-            raise ValueError(f'wearer_config: {path}: cannot read: {exc.strerror}') from exc
-        except yaml.YAMLError as exc:
-            raise ValueError(f'wearer_config: {path}: not valid YAML: {_yaml_error(exc)}'
-                             ) from exc
-    elif isinstance(source, Mapping):
-        label, data = '<dict>', source
-    else:
-        raise ValueError('wearer_config: expected None, a path or a mapping, '
-                         f'got {type(source).__name__}')
+    label, data = read_mapping(source, parameter='wearer_config',
+                               default=default_config_path())
     where = f'wearer_config: {label}'
-    if not isinstance(data, Mapping):
-        raise ValueError(f'{where}: expected a mapping at the top level')
     top = _fields(data, _TOP_REQUIRED, _TOP_OPTIONAL, where)
     legs = _spastic_legs(top['spastic_legs'], f'{where}: spastic_legs')
 

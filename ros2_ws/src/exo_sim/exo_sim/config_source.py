@@ -1,0 +1,71 @@
+"""
+Read the configuration a loader is given: the default file, another file or a mapping.
+
+The YAML loaders of exo_sim (drives, device, wearer) take ``None`` (their default file), a path
+or an already-parsed mapping; :func:`read_mapping` turns each into ``(label, mapping)`` with the
+same one-line errors, named by the loader's parameter.
+"""
+
+from pathlib import Path
+from typing import Any, Mapping, Tuple, Union
+
+import yaml
+
+__all__ = ['read_mapping', 'yaml_error']
+
+PathLike = Union[str, Path]
+
+
+def yaml_error(exc: yaml.YAMLError) -> str:
+    """Return one line saying what is wrong in a YAML text and where (line, column)."""
+    problem = getattr(exc, 'problem', None) or ' '.join(str(exc).split())
+    mark = getattr(exc, 'problem_mark', None)
+    if mark is not None:
+        return f'{problem} (line {mark.line + 1}, column {mark.column + 1})'
+    return problem
+
+
+def read_mapping(source: Union[None, PathLike, Mapping], *, parameter: str,
+                 default: Path) -> Tuple[str, Mapping[str, Any]]:
+    """
+    Return ``(label, data)`` of a configuration source.
+
+    Parameters
+    ----------
+    source : None, str, pathlib.Path or Mapping
+        ``None`` reads ``default``; a path reads that file; a mapping is used as it is.
+    parameter : str
+        The name the errors start with (``device_config`` ...).
+    default : pathlib.Path
+        The default file.
+
+    Returns
+    -------
+    tuple of (str, Mapping)
+        The file's path (``<dict>`` for a mapping) and its top-level mapping.
+
+    Raises
+    ------
+    ValueError
+        One line: ``<parameter>: <path>: cannot read: <reason>``, ``... not valid YAML: <what,
+        where>``, ``... expected a mapping at the top level``, or a source of another type.
+
+    """
+    if source is None or isinstance(source, (str, Path)):
+        path = Path(source) if source is not None else Path(default)
+        label = str(path)
+        try:
+            with path.open('r', encoding='utf-8') as stream:
+                data = yaml.safe_load(stream)
+        except OSError as exc:
+            raise ValueError(f'{parameter}: {path}: cannot read: {exc.strerror}') from None
+        except yaml.YAMLError as exc:
+            raise ValueError(f'{parameter}: {path}: not valid YAML: {yaml_error(exc)}') from None
+    elif isinstance(source, Mapping):
+        label, data = '<dict>', source
+    else:
+        raise ValueError(f'{parameter}: expected None, a path or a mapping, got '
+                         f'{type(source).__name__}')
+    if not isinstance(data, Mapping):
+        raise ValueError(f'{parameter}: {label}: expected a mapping at the top level')
+    return label, data
