@@ -2,6 +2,7 @@
 
 import itertools
 import os
+import signal
 import sys
 
 import pytest
@@ -15,6 +16,13 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.pop('ROS_LOCALHOST_ONLY', None)
 os.environ.pop('ROS_STATIC_PEERS', None)
 os.environ.setdefault('MPLBACKEND', 'Agg')
+
+# SIGINT at its default for every process a test starts. A shell without job control starts a
+# background job (`bash scripts/test.sh &`) with SIGINT ignored, every process inherits that,
+# and rclpy does not override it: `ros2 topic pub` then ignored the tests' SIGINT and ran until
+# the 30 s deadline. Ctrl-C on the tests themselves keeps working (KeyboardInterrupt).
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 _DOMAIN_BASE = 120
 _DOMAIN_SPAN = 100

@@ -95,12 +95,30 @@ class Process:
         try:
             code = self.popen.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
+            self._dump_stacks()
             self.kill_group()
             raise AssertionError(f'{self.name}: did not exit within {timeout} s; '
                                  f'output:\n{self.output}') from None
         self._reader.join(timeout=timeout)
         self._drain()
         return code
+
+    def _dump_stacks(self) -> None:
+        """Ask a hung process for its threads' stacks (SIGUSR1), for the failure message.
+
+        The ros2 command registers faulthandler on SIGUSR1: the output then shows where it hangs.
+        """
+        if self.popen.poll() is not None:
+            return
+        try:
+            self.popen.send_signal(signal.SIGUSR1)
+        except ProcessLookupError:
+            return
+        try:
+            self.popen.wait(timeout=2.0)  # a process without the handler dies of SIGUSR1
+        except subprocess.TimeoutExpired:
+            pass
+        self._drain()
 
     def stop(self, timeout=30.0) -> int:
         """SIGINT, then the exit code."""

@@ -12,7 +12,9 @@ Exit codes: the verb's return value; 2 for usage errors (argparse errors and
 """
 
 import argparse
+import faulthandler
 import re
+import signal
 import sys
 
 from ros2_lite.stdio import stdout_closed
@@ -105,6 +107,8 @@ def build_parser(argv):
 def main(args=None) -> int:
     """Run ``ros2 <verb> ...``; ``args`` defaults to ``sys.argv[1:]``; returns the exit code."""
     argv = sys.argv[1:] if args is None else list(args)
+    if args is None:  # the command itself: `kill -USR1 <pid>` prints every thread's stack
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     parser, failures = build_parser(argv)
     parsed, extras = parser.parse_known_args(argv)
     if parsed._verb is None:

@@ -75,11 +75,18 @@ def _project_dds():
     return dds
 
 
-def spin_for(node, seconds: float) -> None:
-    """Process the node's callbacks and discovery for ``seconds``."""
-    from rclpy.executors import SingleThreadedExecutor
-    executor = SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
+def spin_for(node, seconds: float, executor=None) -> None:
+    """
+    Process the node's callbacks and discovery for ``seconds``.
+
+    ``executor``: one that already has the node (a loop that spins many times, such as
+    ``topic pub``'s, makes one and passes it; by default a new one for this call).
+    """
+    own = executor is None
+    if own:
+        from rclpy.executors import SingleThreadedExecutor
+        executor = SingleThreadedExecutor(context=node.context)
+        executor.add_node(node)
     deadline = time.monotonic() + max(0.0, seconds)
     try:
         while node.context.ok():
@@ -88,7 +95,8 @@ def spin_for(node, seconds: float) -> None:
                 break
             executor.spin_once(timeout_sec=min(remaining, 0.1))
     finally:
-        executor.remove_node(node)
+        if own:
+            executor.remove_node(node)
 
 
 def spin_until(node, condition, timeout=None, poll=0.05):

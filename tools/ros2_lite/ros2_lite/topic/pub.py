@@ -90,6 +90,7 @@ class PubVerb(VerbExtension):
         add_qos_arguments(parser, 'publish', 'default')
 
     def main(self, *, parser, args):
+        from rclpy.executors import SingleThreadedExecutor
         from ros2_lite.qos import qos_profile_from_args
         msg = build_message(args.message_type, args.values)
         times = 1 if args.once else args.times
@@ -113,15 +114,23 @@ class PubVerb(VerbExtension):
             period = 1.0 / args.rate
             count = 0
             next_time = time.monotonic()
-            while node.context.ok():
-                publisher.publish(msg)
-                count += 1
-                if args.print and count % args.print == 0:
-                    print(f'publishing #{count}: {msg!r}\n', flush=True)
-                if times and count >= times:
-                    break
-                next_time += period
-                spin_for(node, next_time - time.monotonic())
-            spin_for(node, args.keep_alive)
+            # one executor for the whole loop (not a new one, with its guard conditions, at
+            # every period)
+            executor = SingleThreadedExecutor(context=node.context)
+            executor.add_node(node)
+            try:
+                while node.context.ok():
+                    publisher.publish(msg)
+                    count += 1
+                    if args.print and count % args.print == 0:
+                        print(f'publishing #{count}: {msg!r}\n', flush=True)
+                    if times and count >= times:
+                        break
+                    next_time += period
+                    spin_for(node, next_time - time.monotonic(), executor)
+                spin_for(node, args.keep_alive, executor)
+            finally:
+                executor.remove_node(node)
+                executor.shutdown(timeout_sec=0)
         sys.stdout.flush()
         return 0
