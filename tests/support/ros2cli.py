@@ -4,6 +4,7 @@ Shared by the tests of tools/ros2_lite (tests/tools) and of the ``ros2 bag`` ver
 whose conftests import the ``ros2`` and ``start_process`` fixtures from here.
 """
 
+import contextlib
 import pathlib
 import subprocess
 import sys
@@ -23,6 +24,27 @@ def run_ros2(*args, timeout=DEADLINE_S, **kwargs):
     """Run ``ros2 ARGS...`` to completion; text stdout/stderr captured."""
     return subprocess.run(ROS2 + [str(a) for a in args], capture_output=True, text=True,
                           timeout=timeout, **kwargs)
+
+
+#: A node with typed parameters, publishers, a subscription and services (tests/tools).
+PARAM_TALKER = DATA.parent / 'param_talker.py'
+
+
+@contextlib.contextmanager
+def param_talker(*ros_args):
+    """Run the param talker (``--ros-args`` + ``ros_args`` if given) until the block ends.
+
+    Yields the Process once it is ready; at the end it must exit 0 on SIGINT, no traceback.
+    """
+    cmd = [sys.executable, str(PARAM_TALKER)] + (['--ros-args', *ros_args] if ros_args else [])
+    process = Process(cmd, name='param_talker', new_session=True)
+    try:
+        process.wait_for_line('^ready$')
+        yield process
+        assert process.stop() == 0, process.output
+        process.assert_no_traceback()
+    finally:
+        process.kill_group()
 
 
 def run_all(*commands):

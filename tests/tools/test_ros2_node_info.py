@@ -4,18 +4,14 @@ The command waits for the node by discovery (``--spin-time`` bounds it), then fo
 endpoints; nothing here sleeps. The node must end with exit code 0 on SIGINT.
 """
 
-import pathlib
-import sys
 import time
 
 import pytest
 
-from procs import Process
-from ros2cli import assert_one_line_error, DEADLINE_S, run_all
+from ros2cli import assert_one_line_error, DEADLINE_S, param_talker, run_all
 
 pytestmark = pytest.mark.integration
 
-TALKER = pathlib.Path(__file__).resolve().parent / 'param_talker.py'
 NODE = '/exo/param_talker'
 EXPECTED = f'''{NODE}
   Subscribers:
@@ -44,15 +40,8 @@ EXPECTED = f'''{NODE}
 
 @pytest.fixture(scope='module')
 def talker(module_ros_domain_id):
-    process = Process([sys.executable, str(TALKER), '--ros-args', '-r', '__ns:=/exo'],
-                      name='param_talker', new_session=True)
-    try:
-        process.wait_for_line('^ready$')
+    with param_talker('-r', '__ns:=/exo') as process:
         yield process
-        assert process.stop() == 0, process.output
-        process.assert_no_traceback()
-    finally:
-        process.kill_group()
 
 
 def test_node_info_lists_every_endpoint_by_kind(talker):

@@ -5,19 +5,15 @@ The module shares one node (its own ROS domain); each command waits for it by di
 they do not depend on each other. The node must end with exit code 0 on SIGINT.
 """
 
-import pathlib
-import sys
 import time
 
 import pytest
 import yaml
 
-from procs import Process
-from ros2cli import assert_one_line_error, DEADLINE_S, run_all, run_ros2
+from ros2cli import assert_one_line_error, DEADLINE_S, param_talker, run_all, run_ros2
 
 pytestmark = pytest.mark.integration
 
-TALKER = pathlib.Path(__file__).resolve().parent / 'param_talker.py'
 NODE = '/param_talker'
 
 
@@ -82,14 +78,8 @@ def test_set_refuses_an_integer_beyond_int64():
 
 @pytest.fixture(scope='module')
 def talker(module_ros_domain_id):
-    process = Process([sys.executable, str(TALKER)], name='param_talker', new_session=True)
-    try:
-        process.wait_for_line('^ready$')
+    with param_talker() as process:
         yield process
-        assert process.stop() == 0, process.output
-        process.assert_no_traceback()
-    finally:
-        process.kill_group()
 
 
 def test_list_names_and_types(talker):

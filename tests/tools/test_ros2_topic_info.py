@@ -5,18 +5,14 @@ The node publishes ``/torque`` (reliable, transient local) and subscribes to ``/
 run at the same time; nothing here sleeps. The node must end with exit code 0 on SIGINT.
 """
 
-import pathlib
 import re
-import sys
 
 import pytest
 
-from procs import Process
-from ros2cli import assert_one_line_error, run_all
+from ros2cli import assert_one_line_error, param_talker, run_all
 
 pytestmark = pytest.mark.integration
 
-TALKER = pathlib.Path(__file__).resolve().parent / 'param_talker.py'
 ENDPOINT_LINES = [
     r'Node name: param_talker',
     r'Node namespace: /',
@@ -44,19 +40,13 @@ def assert_endpoint(lines, **fields):
 @pytest.fixture(scope='module')
 def results(module_ros_domain_id):
     """The talker's topics as ``ros2 topic info`` shows them (all commands run at once)."""
-    process = Process([sys.executable, str(TALKER)], name='param_talker', new_session=True)
-    try:
-        process.wait_for_line('^ready$')
+    with param_talker():
         yield dict(zip(('plain', 'relative', 'verbose', 'subscription', 'unknown'), run_all(
             ['topic', 'info', '/torque'],
             ['topic', 'info', 'torque', '--spin-time', '10'],
             ['topic', 'info', '-v', '/torque'],
             ['topic', 'info', '/command', '--verbose'],
             ['topic', 'info', '/nope', '--spin-time', '0.5'])))
-        assert process.stop() == 0, process.output
-        process.assert_no_traceback()
-    finally:
-        process.kill_group()
 
 
 def test_counts(results):

@@ -39,6 +39,8 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import yaml
 
+from exo_bringup.study.render import _f2, _g3, _mm, _row
+
 __all__ = ['SCENARIO', 'BASELINE', 'DEFAULT_LAWS', 'SWEEPS', 'Sweep', 'SweepPoint', 'SweepError',
            'scenario_values', 'plan_sweep', 'run_point', 'gains_sha256', 'run_sweep', 'ratios',
            'sweep_figure', 'render_markdown']
@@ -716,22 +718,6 @@ def sweep_figure(result: Mapping, path: PathLike) -> None:
                  f'{meta["switch_at_s"]} s; open circles: the scenario\'s own value',
                  fontsize=10)
     _save(fig, path)
-
-
-def _mm(value_m: Optional[float]) -> str:
-    return '–' if value_m is None else f'{value_m * 1e3:.1f}'
-
-
-def _f2(value: Optional[float]) -> str:
-    return '–' if value is None else f'{value:.2f}'
-
-
-def _g3(value: Optional[float]) -> str:
-    return '–' if value is None else f'{value:.3g}'
-
-
-def _row(cells: Sequence[str]) -> str:
-    return '| ' + ' | '.join(cells) + ' |'
 
 
 def _where(values: Sequence[Any], unit: str) -> str:
