@@ -89,6 +89,7 @@ from exo_graph.runtime import (all_acknowledged, declare_realtime, declare_scena
 from exo_graph.throttle import shorten, Throttle
 from exo_sim.messages import joint_state_msg, JOINT_STATES_FRAME, time_msg
 from exo_sim.noise import MeasurementNoise
+from exo_sim.ownership import OwnershipCheck
 from exo_sim.stepping import (BudgetFigures, CpuBudget, LockstepStepper, Offer,
                               RealtimeStepper, SlowStep, Stall, WakeLead)
 
@@ -101,11 +102,11 @@ EXIT_STALLED = 1
 EXIT_INTRUDER = 4
 #: Wall seconds between two checks of the command topics' publishers.
 OWNERSHIP_PERIOD_S = 0.1
-#: A publisher whose node is still unknown after this (wall s) is an intruder (a DDS endpoint
-#: is discovered before its node's name arrives; a non-ROS DDS writer never gets one).
-IDENTIFY_TIMEOUT_S = 2.0
-#: How the ROS graph names an endpoint whose node is not known (yet).
-_UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
+#: A publisher whose node is still unknown this long (wall s) after the start, or after it
+#: appeared if later, is an intruder. A DDS endpoint is discovered before its node's name
+#: arrives (on a loaded 2-core machine that took more than 2 s); a non-ROS DDS writer never
+#: gets one. Before the start, start-up waits for the name (bounded by ``start_timeout``).
+IDENTIFY_TIMEOUT_S = 5.0
 #: Realtime: the node of the command subscriptions, which no executor spins (the stepping
 #: thread takes the commands itself, :class:`CommandIntake`).
 COMMAND_NODE = 'sim_node_commands'
@@ -333,7 +334,9 @@ class SimNode(Node):
         self._watch = self.create_timer(0.02, self._watchdog, clock=steady)
         #: joint -> the intruders (full node names) on its command topic, while present
         self.intruders: Dict[str, Tuple[str, ...]] = {}
-        self._unknown_since: Dict[str, float] = {}
+        self._ownership_check = OwnershipCheck(
+            owners={j: '/' + contract.controller_node_name(j) for j in ACTUATED_JOINTS},
+            identify_timeout=IDENTIFY_TIMEOUT_S)
         self._ownership = self.create_timer(OWNERSHIP_PERIOD_S, self._check_ownership,
                                             clock=steady)
         self.started = False
@@ -354,13 +357,17 @@ class SimNode(Node):
         Every expected controller node (``mfanftsmc_<joint>``) publishes its command, the
         process of each has its ``/joint_states`` subscription
         (:func:`exo_graph.runtime.missing_controllers`), those and every ``wait_for`` node's
-        subscription are matched, and the first reference chunk has arrived.
+        subscription are matched, every command topic's publishers are identified by node
+        name (an intruder is found only once its name is known), and the first reference chunk
+        has arrived.
         """
         missing = []
         if self.first_chunk is None:
             missing.append('the first /gait/reference chunk')
         controllers, processes = missing_controllers(self, self.expected)
         missing += controllers
+        missing += [f'{contract.effort_command_topic(j)}: the node of {n} publisher(s) to be '
+                    'identified' for j, n in sorted(self._ownership_check.unidentified.items())]
         subscribers = {info.node_name for info in
                        self.get_subscriptions_info_by_topic(contract.JOINT_STATES_TOPIC)}
         missing += [f'{name} subscribing to {contract.JOINT_STATES_TOPIC}'
@@ -443,6 +450,7 @@ class SimNode(Node):
         if self.rig.wearer is not None:
             self._wearer_index = [ALL_JOINTS.index(j) for j in self.rig.wearer.joints]
         self.started = True
+        self._ownership_check.start(time.monotonic())
         self.get_logger().info('discovery complete: simulation starts')
         self._mode.start(self.plant)
 
@@ -553,26 +561,11 @@ class SimNode(Node):
         on the topic, none of its commands can be trusted (see :meth:`_Realtime.on_intruders`
         and :meth:`_Lockstep.on_intruders` for what each mode then does).
         """
-        found: Dict[str, Tuple[str, ...]] = {}
-        now = time.monotonic()
-        for joint in ACTUATED_JOINTS:
-            topic = contract.effort_command_topic(joint)
-            infos = self.get_publishers_info_by_topic(topic)
-            unknown = sum(1 for i in infos if i.node_name == _UNKNOWN_NODE)
-            names = [_full_name(i.node_namespace, i.node_name) for i in infos
-                     if i.node_name != _UNKNOWN_NODE]
-            owner = '/' + contract.controller_node_name(joint)
-            others = tuple(sorted(n for n in names if n != owner))
-            if names.count(owner) > 1:
-                others += (f'{owner} (a second node of that name)',)
-            if unknown:
-                since = self._unknown_since.setdefault(joint, now)
-                if now - since > IDENTIFY_TIMEOUT_S:
-                    others += (f'{unknown} publisher(s) of no known ROS node',)
-            else:
-                self._unknown_since.pop(joint, None)
-            if others:
-                found[joint] = others
+        publishers = {
+            joint: [(i.node_namespace, i.node_name) for i in
+                    self.get_publishers_info_by_topic(contract.effort_command_topic(joint))]
+            for joint in ACTUATED_JOINTS}
+        found = self._ownership_check.update(publishers, time.monotonic())
         if found != self.intruders:
             for joint in sorted(set(found) | set(self.intruders)):
                 if found.get(joint) == self.intruders.get(joint):
@@ -968,10 +961,6 @@ class _Realtime:
         self._stop.set()
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=2.0)
-
-
-def _full_name(namespace: str, name: str) -> str:
-    return (namespace.rstrip('/') + '/' + name) if namespace else '/' + name
 
 
 def build_nodes(args, exit_: ProcessExit):
