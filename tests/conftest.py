@@ -1,9 +1,12 @@
 """Test-wide settings: DDS stays on this machine, and every ROS graph gets its own domain."""
 
+import collections
+import fcntl
 import itertools
 import os
 import signal
 import sys
+import tempfile
 
 import pytest
 
@@ -27,11 +30,50 @@ if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
 _DOMAIN_BASE = 120
 _DOMAIN_SPAN = 100
 _domains = itertools.count((os.getpid() * 7) % _DOMAIN_SPAN)
+#: Another test session on this machine (a second checkout's suite, a benchmark's) must not
+#: share a domain with this one: its graphs would join ours. Each domain this session uses is
+#: claimed with an exclusive lock on a file in this directory, released when the session no
+#: longer needs it (or exits).
+_DOMAIN_LOCKS = os.path.join(tempfile.gettempdir(), f'exo-ros-domains-{os.getuid()}')
+#: How many of this session's most recent domains stay claimed (the tests run one at a time;
+#: a module's graph may outlive a few tests of its module).
+_DOMAINS_HELD = 16
+_held: 'collections.OrderedDict[int, int]' = collections.OrderedDict()  # domain -> lock fd
+
+
+def _claim(domain: int) -> bool:
+    """Claim ``domain`` for this session; False if another session holds it."""
+    if domain in _held:
+        _held.move_to_end(domain)
+        return True
+    os.makedirs(_DOMAIN_LOCKS, exist_ok=True)
+    fd = os.open(os.path.join(_DOMAIN_LOCKS, f'{domain}.lock'), os.O_RDWR | os.O_CREAT, 0o600)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        return False
+    _held[domain] = fd
+    while len(_held) > _DOMAINS_HELD:
+        _, old = _held.popitem(last=False)
+        os.close(old)  # releases its lock
+    return True
 
 
 def next_domain_id() -> int:
-    """A ROS_DOMAIN_ID (120..219) not used by another graph of this test session."""
-    return _DOMAIN_BASE + next(_domains) % _DOMAIN_SPAN
+    """
+    A ROS_DOMAIN_ID (120..219) not used by another graph of this session or of another.
+
+    Within the session the domains go round (the graphs of a test are gone before the next
+    test's); a domain another session on this machine holds is skipped.
+    """
+    for _ in range(_DOMAIN_SPAN):
+        domain = _DOMAIN_BASE + next(_domains) % _DOMAIN_SPAN
+        if _claim(domain):
+            return domain
+    raise RuntimeError(f'every ROS_DOMAIN_ID {_DOMAIN_BASE}..{_DOMAIN_BASE + _DOMAIN_SPAN - 1} '
+                       f'is held by other test sessions on this machine (locks in '
+                       f'{_DOMAIN_LOCKS})')
 
 
 @pytest.fixture
