@@ -665,8 +665,10 @@ def build_nodes(args, exit_: ProcessExit):
     return nodes
 
 
-#: Wall s the controller process may wait at shutdown for its last messages' acknowledgements.
-ACK_TIMEOUT_S = 2.0
+#: Wall s the controller process may wait at shutdown for its last messages' acknowledgements:
+#: inside the launch's 5 s ``sigterm_timeout`` after its SIGINT (2 s lost the end of a
+#: recorder's controller_state with two test suites on the 2 cores).
+ACK_TIMEOUT_S = 4.5
 
 
 def _flush(nodes) -> None:
@@ -676,8 +678,12 @@ def _flush(nodes) -> None:
     The launch stops the controllers right after the simulator's last step; a recorder still
     catching up would otherwise lose the end of the per-joint topics.
     """
-    all_acknowledged([pub for node in nodes
-                      for pub in (node.cmd_pub, node.state_pub, node.gain_pub)], ACK_TIMEOUT_S)
+    if nodes and not all_acknowledged([pub for node in nodes
+                                       for pub in (node.cmd_pub, node.state_pub, node.gain_pub)],
+                                      ACK_TIMEOUT_S):
+        nodes[0].get_logger().warning(
+            f'not every reader acknowledged the last commands and states within '
+            f'{ACK_TIMEOUT_S:g} s: a recorder may miss the end of the run')
 
 
 def main(args=None) -> int:
