@@ -78,10 +78,18 @@ if [ -n "$tests" ] && { [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriv
     echo "setup: apt-get install chromium chromium-driver failed (needs root; see $venv/apt-install.log)" >&2; exit 1; }
 fi
 
+# Packaging defect of the ROS 2 Jazzy message wheels from PyPI: their
+# export_<pkg>__rosidl_generator_pyExport.cmake files hard-code the build machine's Python and
+# numpy include paths (/opt/python/cp311-cp311/...), so building exo_msgs' messages fails to
+# configure. Repair them on every set-up (idempotent; a reinstalled wheel brings the defect back).
+"$venv/bin/python" scripts/fix_rosidl_wheels.py
+
 log "building the workspace (colcon build --symlink-install)"
 (
   # shellcheck disable=SC1091
   . "$venv/bin/activate"
+  # the ROS packages from PyPI (ament_cmake, rosidl generators, std_msgs) live in the venv's share/
+  export AMENT_PREFIX_PATH="$venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
   cd ros2_ws
   colcon --log-level error build --symlink-install --event-handlers console_start_end- \
     > "$root/ros2_ws/colcon-build.log" 2>&1 || { cat "$root/ros2_ws/colcon-build.log" >&2; exit 1; }

@@ -3,6 +3,10 @@
 The imports are read with ``ast`` from every module of the package (top-level and inside
 functions), mapped to rosdep keys, and compared with the package's ``<depend>``,
 ``<exec_depend>`` and ``<build_export_depend>`` entries.
+
+An interfaces-only ament_cmake package (exo_msgs) has no Python modules: what it needs is the
+packages its ``msg/*.msg`` field types name (``std_msgs/Header`` -> std_msgs), plus the rosidl
+runtime it exports (:data:`INTERFACE_RUNTIME`).
 """
 
 import ast
@@ -42,6 +46,29 @@ NOT_IMPORTED_OK = {
     ('exo_bringup', 'exo_bag'): 'launch/exo.launch.yaml runs the recorder',
 }
 DEPEND_TAGS = ('depend', 'exec_depend', 'build_export_depend')
+#: What a rosidl interface package declares to run without naming it in a field type.
+INTERFACE_RUNTIME = {'rosidl_default_runtime'}
+
+
+def build_type(package: str) -> str:
+    root = ET.parse(SRC / package / 'package.xml').getroot()
+    node = root.find('export/build_type')
+    return node.text.strip() if node is not None and node.text else 'ament_python'
+
+
+def interface_packages(package: str) -> dict:
+    """Package -> first ``.msg``/``.srv``/``.action`` file whose field types name it."""
+    out = {}
+    for path in sorted(p for ext in ('msg', 'srv', 'action')
+                       for p in (SRC / package).glob(f'{ext}/*.{ext}')):
+        for line in path.read_text(encoding='utf-8').splitlines():
+            line = line.split('#', 1)[0].strip()
+            if not line or line == '---':
+                continue
+            field_type = line.split()[0]
+            if '/' in field_type:
+                out.setdefault(field_type.split('/')[0], path.relative_to(SRC))
+    return out
 
 
 def declared(package: str) -> set:
@@ -68,6 +95,10 @@ def imported_modules(package: str) -> dict:
 
 def required(package: str) -> dict:
     """rosdep key -> a file that needs it."""
+    if build_type(package) == 'ament_cmake':
+        need = {key: str(where) for key, where in interface_packages(package).items()}
+        need.update({key: 'package.xml (interface package runtime)' for key in INTERFACE_RUNTIME})
+        return need
     need = {}
     for module, where in imported_modules(package).items():
         if module == package or module in sys.stdlib_module_names or module == '__future__':
@@ -98,4 +129,10 @@ def test_every_declared_dependency_is_used(package):
 
 def test_the_package_list():
     assert PACKAGES == ['exo_bag', 'exo_bringup', 'exo_control', 'exo_description', 'exo_gait',
-                        'exo_graph', 'exo_sim']
+                        'exo_graph', 'exo_msgs', 'exo_sim']
+
+
+def test_exo_msgs_is_an_interface_package():
+    assert build_type('exo_msgs') == 'ament_cmake'
+    assert not (SRC / 'exo_msgs' / 'exo_msgs').exists()  # no Python modules of its own
+    assert interface_packages('exo_msgs').keys() == {'std_msgs', 'builtin_interfaces'}
