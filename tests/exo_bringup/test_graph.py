@@ -6,6 +6,7 @@ the graph runs, then lets it end (duration) or stops it with SIGINT, and checks 
 and that no process printed a traceback.
 """
 
+import math
 import re
 import signal
 
@@ -16,6 +17,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from exo_msgs.msg import GaitMode
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
@@ -173,7 +175,7 @@ def test_separate_layout_equals_composed(ros_domain_id, tmp_path):
 def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
     obs = Observer(ros_domain_id)
     obs.record(contract.CLOCK_TOPIC, Clock, graph_qos.CLOCK_QOS)
-    obs.record(contract.MODE_TOPIC, String, graph_qos.MODE_QOS)
+    obs.record(contract.MODE_TOPIC, GaitMode, graph_qos.MODE_QOS)
     obs.record(contract.REFERENCE_TOPIC, JointTrajectory, graph_qos.REFERENCE_QOS)
     obs.record(contract.JOINT_STATES_TOPIC, JointState, graph_qos.JOINT_STATES_QOS)
     # runs until stopped (SIGINT below), and step 0 waits for this observer: the intention's
@@ -189,14 +191,17 @@ def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
         obs.wait_until(lambda: obs.sim_time() >= 0.5, what='sim time 0.5 s')
         # readiness by first message: the latched mode reaches the observer once discovered
         obs.wait_until(lambda: obs.get(contract.MODE_TOPIC), timeout=30, what='the latched /gait/mode')
-        assert [m.data for m in obs.get(contract.MODE_TOPIC)] == ['slow']
+        assert [m.mode for m in obs.get(contract.MODE_TOPIC)] == ['slow']
+        # no switch scheduled yet: NaN times
+        assert math.isnan(obs.get(contract.MODE_TOPIC)[0].switch_time)
+        assert math.isnan(obs.get(contract.MODE_TOPIC)[0].transient_end)
         sent_at = obs.sim_time()
         obs.publish(contract.INTENTION_TOPIC, String(data='fast'), graph_qos.INTENTION_QOS)
         line = graph.wait_for_line(r'switch to fast mode scheduled at t = ([0-9.]+) s '
                                    r'\(intention received at t = ([0-9.]+) s\)')
         found = re.search(r't = ([0-9.]+) s \(intention received at t = ([0-9.]+) s', line)
         ts, received = float(found.group(1)), float(found.group(2))
-        obs.wait_until(lambda: [m.data for m in obs.get(contract.MODE_TOPIC)][-1:] == ['fast'],
+        obs.wait_until(lambda: [m.mode for m in obs.get(contract.MODE_TOPIC)][-1:] == ['fast'],
                        timeout=300, what='/gait/mode fast')
         # some fast-mode reference too, then stop
         obs.wait_until(lambda: obs.sim_time() >= ts + switch_length + 0.5,
@@ -209,7 +214,12 @@ def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
     graph.assert_no_traceback()
     # the switch falls at the first uncovered instant, within 100 ms of the message's arrival
     assert sent_at <= received <= ts <= received + 0.1
-    assert [m.data for m in obs.get(contract.MODE_TOPIC)] == ['slow', 'transition', 'fast']
+    modes = obs.get(contract.MODE_TOPIC)
+    assert [m.mode for m in modes] == ['slow', 'transition', 'fast']
+    # GaitMode carries the switch: Ts (to the ms of the log line) and Ts + T0
+    for m in modes[1:]:
+        assert m.switch_time == pytest.approx(ts, abs=1e-3)
+        assert m.transient_end == pytest.approx(m.switch_time + switch_length, abs=1e-12)
     # the published reference is eqs. (25)-(26) with that Ts, and the base gait before it
     params, switch = load_gait_config(gait_file)
     base = BaseGait(params)

@@ -51,8 +51,10 @@ def test_outputs_and_metric_keys(short_run):
 
 def test_bag_holds_every_step(short_run):
     from rclpy.serialization import deserialize_message
+    from exo_msgs.msg import ControllerState
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
+
+    from exo_control.messages import CONTROLLER_STATE_FIELDS
     with open_bag(short_run / 'run.mcap') as bag:
         topics = bag.topics
         assert topics['/joint_states'].count == 300
@@ -60,7 +62,7 @@ def test_bag_holds_every_step(short_run):
         for j in ACTUATED_JOINTS:
             assert topics[f'/{j}/effort_command'].count == 300
             assert topics[f'/{j}/controller_state'].count == 300
-            assert topics[f'/{j}/controller_state'].type == 'std_msgs/msg/Float64MultiArray'
+            assert topics[f'/{j}/controller_state'].type == 'exo_msgs/msg/ControllerState'
         stamps, states, cmds = [], [], {}
         rows = {j: [] for j in ACTUATED_JOINTS}
         for m in bag.messages():
@@ -70,9 +72,11 @@ def test_bag_holds_every_step(short_run):
                 stamps.append(msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)
                 states.append(msg)
             elif m.topic.endswith('/controller_state'):
-                msg = deserialize_message(m.data, Float64MultiArray)
-                assert msg.layout.dim[0].label == ','.join(FIELDS)
-                rows[m.topic.split('/')[1]].append(list(msg.data))
+                msg = deserialize_message(m.data, ControllerState)
+                joint = m.topic.split('/')[1]
+                assert msg.joint == joint
+                assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == m.log_time_ns
+                rows[joint].append([getattr(msg, f) for f in CONTROLLER_STATE_FIELDS])
             elif m.topic.endswith('/effort_command'):
                 msg = deserialize_message(m.data, JointState)
                 cmds.setdefault(msg.name[0], []).append(
@@ -92,12 +96,15 @@ def test_bag_holds_every_step(short_run):
 
 def test_metrics_recomputed_from_the_bag(short_run):
     from rclpy.serialization import deserialize_message
-    from std_msgs.msg import Float64MultiArray
+    from exo_msgs.msg import ControllerState
+
+    from exo_control.messages import CONTROLLER_STATE_FIELDS
     metrics = json.loads((short_run / 'metrics.json').read_text())
     rows = []
     with open_bag(short_run / 'run.mcap') as bag:
         for m in bag.messages(topics=['/left_hip_fe/controller_state']):
-            rows.append(list(deserialize_message(m.data, Float64MultiArray).data))
+            msg = deserialize_message(m.data, ControllerState)
+            rows.append([getattr(msg, f) for f in CONTROLLER_STATE_FIELDS])
     rows = np.array(rows)
     e, tau = rows[:, FIELDS.index('e')], rows[:, FIELDS.index('tau')]
     got = metrics['joints']['left_hip_fe']

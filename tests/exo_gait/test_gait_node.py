@@ -142,3 +142,25 @@ def test_raw_clock_moves_the_time_fills_the_look_ahead_and_refuses_bad_data(node
     assert node.now_ns == 50_000_000
     (line,) = node.test_lines.texts('warning')
     assert line.startswith('ignoring a bad /clock message: ') and '\n' not in line
+
+
+def test_gait_mode_carries_the_switch_times(node):
+    """/gait/mode is an exo_msgs/msg/GaitMode: NaN times before a switch, then Ts and Ts + T0."""
+    import math
+    from exo_msgs.msg import GaitMode
+    sent = []
+    node.mode_pub.publish = sent.append
+    node.mode = None
+    node._publish_mode(0)
+    (slow,) = sent
+    assert isinstance(slow, GaitMode) and slow.mode == GaitMode.MODE_SLOW
+    assert math.isnan(slow.switch_time) and math.isnan(slow.transient_end)
+    intention(node, 'fast')
+    ts, te = node.switch.switch_time, node.switch.end_time
+    assert te > ts >= 0.0
+    for t_ns in (int(ts * 1e9) + 1_000_000, int(te * 1e9) + 1_000_000):
+        node._publish_mode(t_ns)
+    assert [m.mode for m in sent] == ['slow', 'transition', 'fast']
+    for m in sent[1:]:
+        assert (m.switch_time, m.transient_end) == (ts, te)
+    assert sent[1].stamp.sec * 10**9 + sent[1].stamp.nanosec == int(ts * 1e9) + 1_000_000

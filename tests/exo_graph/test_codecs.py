@@ -17,13 +17,15 @@ import numpy.testing as npt
 import pytest
 
 from exo_graph import codecs
-from exo_graph.codecs import (decode_clock, decode_effort_command, decode_float64_multi_array,
+from exo_graph.codecs import (ControllerStateCodec, decode_clock, decode_controller_state,
+                              decode_effort_command, decode_float64_multi_array,
                               decode_joint_state, EffortCommandCodec, encode_clock,
                               decode_joint_trajectory, Float64MultiArrayCodec, JointStateCodec,
                               JointStateDecoder, JointStateView, JointTrajectoryCodec)
 
 rclpy = pytest.importorskip('rclpy')
 from builtin_interfaces.msg import Time  # noqa: E402
+from exo_msgs.msg import ControllerState  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -32,13 +34,15 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E
 
 from exo_bag.cdr import cdr_plan, normalized  # noqa: E402
 from exo_control.laws import FIELDS, StepRecord  # noqa: E402
-from exo_control.messages import (CONTROLLER_STATE_LABEL, controller_state_msg,  # noqa: E402
-                                  effort_command_msg)
+from exo_control.messages import (CONTROLLER_STATE_FIELDS, CONTROLLER_STATE_LABEL,  # noqa: E402
+                                  controller_state_msg, effort_command_msg,
+                                  float64_multi_array_state_msg)
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS  # noqa: E402
 from exo_graph.stamps import time_msg  # noqa: E402
 from exo_sim.messages import clock_msg, JOINT_STATES_FRAME, joint_state_msg  # noqa: E402
 
-PLANS = {cls: cdr_plan(cls) for cls in (JointState, Float64MultiArray, Clock, JointTrajectory)}
+PLANS = {cls: cdr_plan(cls) for cls in (JointState, Float64MultiArray, Clock, JointTrajectory,
+                                        ControllerState)}
 
 NS = 1_000_000_000
 STAMP_MIN = -2 ** 31 * NS
@@ -349,20 +353,84 @@ def test_effort_command_decode_of_a_full_joint_state_is_a_value_error():
 
 
 # ------------------------------------------------------------------------------------------
-# Float64MultiArray (controller_state)
+# ControllerState (controller_state)
+
+JOINT_NAMES = list(ACTUATED_JOINTS) + ['', 'a', 'ab', 'abc', 'abcd', 'knée', 'x' * 37]
+
+
+@pytest.mark.parametrize('joint', JOINT_NAMES)
+def test_controller_state_encode_is_the_wire_bytes(joint):
+    codec = ControllerStateCodec(joint)
+    cmd_codec = EffortCommandCodec(joint or 'j')
+    rng = random.Random(joint)
+    for i in range(120):
+        record = [random_double(rng) for _ in FIELDS]
+        stamp = EDGE_STAMPS[i] if i < len(EDGE_STAMPS) else random_stamp(rng)
+        data = codec.encode(stamp, record)
+        msg = controller_state_msg(stamp, joint, record)
+        assert data == wire(msg)
+        assert data == normalized(serialize_message(msg), PLANS[ControllerState])
+        rec = StepRecord(*record)
+        assert codec.encode(stamp, rec) == data and codec.encode(stamp, tuple(record)) == data
+        # the node's hot path: the stamp taken from the step's effort command
+        assert codec.encode_stamped(cmd_codec.encode(stamp, rec.tau), rec) == data
+        back = deserialize_message(data, ControllerState)
+        assert back.header.stamp == time_msg(stamp) and back.header.frame_id == ''
+        assert back.joint == joint
+        assert bits([getattr(back, f) for f in CONTROLLER_STATE_FIELDS]) == bits(record)
+        view = decode_controller_state(data)
+        assert view.stamp_ns == stamp and view.frame_id == '' and view.joint == joint
+        assert bits(view.values) == bits(record)
+        raw_view = decode_controller_state(serialize_message(msg))  # junk in the padding
+        assert raw_view[:3] == view[:3] and bits(raw_view.values) == bits(view.values)
+
+
+def test_controller_state_fields_are_the_step_record():
+    assert CONTROLLER_STATE_FIELDS == tuple(f.lower() for f in FIELDS)
+    assert list(ControllerState.get_fields_and_field_types())[2:] == list(CONTROLLER_STATE_FIELDS)
+
+
+def test_decode_controller_state_with_a_frame_id():
+    msg = controller_state_msg(5, 'left_hip_fe', range(11))
+    msg.header.frame_id = 'pelvis'
+    view = decode_controller_state(wire(msg))
+    assert view == (5, 'pelvis', 'left_hip_fe', tuple(float(v) for v in range(11)))
+
+
+def test_controller_state_bad_values():
+    codec = ControllerStateCodec('j')
+    with pytest.raises(ValueError, match=r'values\[2\] = None is not a float'):
+        codec.encode(1, [1.0, 2.0, None] + [0.0] * 8)
+    with pytest.raises(ValueError, match='values has 3 values, expected 11'):
+        codec.encode(1, [1.0] * 3)
+    with pytest.raises(ValueError, match='outside the int32 seconds'):
+        codec.encode(STAMP_MAX + 1, [1.0] * 11)
+    with pytest.raises(ValueError, match='not an integer'):
+        codec.encode('x', [1.0] * 11)
+    with pytest.raises(ValueError, match='has 12 values'):
+        codec.encode_stamped(EffortCommandCodec('j').encode(1, 0.0), [1.0] * 12)
+    with pytest.raises(ValueError, match='stamped is a str'):
+        codec.encode_stamped('abc', [1.0] * 11)
+    with pytest.raises(ValueError, match='NUL'):
+        ControllerStateCodec('a\x00')
+    assert repr(codec) == "ControllerStateCodec('j')"
+
+
+# ------------------------------------------------------------------------------------------
+# Float64MultiArray (controller_state of bags written before exo_msgs)
 
 
 def controller_state_codec():
     return Float64MultiArrayCodec(CONTROLLER_STATE_LABEL, len(FIELDS), len(FIELDS))
 
 
-def test_controller_state_encode_is_the_wire_bytes():
+def test_old_controller_state_encode_is_the_wire_bytes():
     codec = controller_state_codec()
     rng = random.Random(4)
     for _ in range(300):
         record = [random_double(rng) for _ in FIELDS]
         data = codec.encode(record)
-        assert data == wire(controller_state_msg(record))
+        assert data == wire(float64_multi_array_state_msg(record))
         rec = StepRecord(*record)
         assert codec.encode(rec) == data
         assert codec.encode(tuple(record)) == data
@@ -373,7 +441,8 @@ def test_controller_state_encode_is_the_wire_bytes():
         view = decode_float64_multi_array(data)
         assert view.dim == ((CONTROLLER_STATE_LABEL, 11, 11),) and view.data_offset == 0
         assert bits(view.data) == bits(record)
-        raw_view = decode_float64_multi_array(serialize_message(controller_state_msg(record)))
+        raw_view = decode_float64_multi_array(
+            serialize_message(float64_multi_array_state_msg(record)))
         assert raw_view == view or bits(raw_view.data) == bits(view.data)
 
 
@@ -525,6 +594,7 @@ def all_decoders():
     return {'decode_joint_state': decode_joint_state, 'JointStateDecoder': cached.decode,
             'decode_effort_command': decode_effort_command,
             'decode_float64_multi_array': decode_float64_multi_array,
+            'decode_controller_state': decode_controller_state,
             'decode_clock': decode_clock, 'decode_joint_trajectory': decode_joint_trajectory}
 
 
@@ -539,6 +609,8 @@ def wire_examples():
         'decode_effort_command': [EffortCommandCodec('left_knee_fe').encode(3, 1.0),
                                   wire(effort_command_msg(3, 'abcde', 1.0))],
         'decode_float64_multi_array': [controller_state_codec().encode([1.0] * 11)],
+        'decode_controller_state': [ControllerStateCodec('left_knee_fe').encode(3, [1.0] * 11),
+                                    ControllerStateCodec('abcd').encode(-3, [2.0] * 11)],
         'decode_clock': [encode_clock(5)],
         'decode_joint_trajectory': [wire(trajectory(random.Random(7), ['ab', 'cde'], 3, 'f'))],
     }

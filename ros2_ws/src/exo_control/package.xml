@@ -13,6 +13,7 @@
   <exec_depend>exo_gait</exec_depend>
   <exec_depend>exo_bag</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>exo_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>

@@ -10,6 +10,7 @@
   <exec_depend>exo_description</exec_depend>
   <exec_depend>exo_graph</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>exo_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
 

@@ -7,7 +7,8 @@ Each node ``mfanftsmc_<joint>`` reacts to every ``/joint_states`` sample: it loo
 reference for that sample's stamp (from the ``/gait/reference`` chunks), asks its input guard
 (:class:`exo_control.guard.InputGuard`) what to do, runs its law (:mod:`exo_control.laws`) and
 publishes ``/<joint>/effort_command`` (stamped with the state's stamp) and then
-``/<joint>/controller_state`` (the 11 step-record fields). The node holds no control code and no
+``/<joint>/controller_state`` (``exo_msgs/msg/ControllerState``: the stamp, the joint and the 11
+step-record fields). The node holds no control code and no
 knowledge of any particular law of its own: it is an adapter between ROS and those two classes.
 
 The hot path (what intra-process communication would give, with rclpy's Python message
@@ -75,13 +76,12 @@ from rclpy.exceptions import InvalidParameterTypeException, ParameterUninitializ
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from exo_msgs.msg import ControllerState
 from trajectory_msgs.msg import JointTrajectory
 
 from exo_control.gains import gains_for, GainsError, load_gains
 from exo_control.guard import Bounds, InputGuard, StateGate, Step, Zero
-from exo_control.laws import controller_names, CONTROLLERS, FIELDS, make_controller, StepRecord
-from exo_control.messages import CONTROLLER_STATE_LABEL
+from exo_control.laws import controller_names, CONTROLLERS, make_controller, StepRecord
 from exo_description.model import ACTUATED_JOINTS
 from exo_description.scenario import DEFAULT_SCENARIO, load_scenario
 from exo_gait.chunks import Chunk, ReferenceBuffer
@@ -89,7 +89,7 @@ from exo_gait.messages import raw_to_chunk
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph import realtime
-from exo_graph.codecs import EffortCommandCodec, Float64MultiArrayCodec, JointStateDecoder
+from exo_graph.codecs import ControllerStateCodec, EffortCommandCodec, JointStateDecoder
 from exo_graph.runtime import (all_acknowledged, declare_realtime, declare_scenario,
                                log_outcome, ProcessExit, run_nodes)
 from exo_graph.stamps import time_msg
@@ -176,11 +176,12 @@ class JointControllerNode(Node):
         #: the newest state stamp the process has received (set by its InputFanout)
         self.now_ns = 0
         self._cmd_codec = EffortCommandCodec(joint)
-        self._state_codec = Float64MultiArrayCodec(CONTROLLER_STATE_LABEL, len(FIELDS),
-                                                   len(FIELDS))
+        #: the wire bytes of the last command (its first 12 bytes: the record's header and stamp)
+        self._record_cmd = b''
+        self._state_codec = ControllerStateCodec(joint)
         self.cmd_pub = self.create_publisher(JointState, contract.effort_command_topic(joint),
                                              graph_qos.effort_command_qos(mode))
-        self.state_pub = self.create_publisher(Float64MultiArray,
+        self.state_pub = self.create_publisher(ControllerState,
                                                contract.controller_state_topic(joint),
                                                graph_qos.CONTROLLER_STATE_QOS)
         self.gain_pub = self.create_publisher(ParameterEvent, contract.gain_changes_topic(joint),
@@ -323,8 +324,9 @@ class JointControllerNode(Node):
     # ------------------------------------------------------------------ outputs
     def _publish(self, stamp: int, rec: StepRecord) -> None:
         # the command now: the simulator waits for it; the record later (flush_state)
-        self.cmd_pub.publish(self._cmd_codec.encode(stamp, rec.tau))
+        self.cmd_pub.publish(cmd := self._cmd_codec.encode(stamp, rec.tau))
         self._record = rec
+        self._record_cmd = cmd
         self.commands_sent += 1
 
     def flush_state(self) -> None:
@@ -340,7 +342,7 @@ class JointControllerNode(Node):
         if rec is not None:
             self._record = None
             if self._states_always or self._state_readers():
-                self.state_pub.publish(self._state_codec.encode(rec))
+                self.state_pub.publish(self._state_codec.encode_stamped(self._record_cmd, rec))
 
     def _state_readers(self) -> bool:
         """Whether someone subscribes to the controller state (asked every 50th record)."""

@@ -285,7 +285,7 @@ class _BagEmitter:
                             stamp, stamp)
         for joint, cmd_topic, st_topic, rec in zip(joints, self._commands, self._states, recs):
             w.write_message(cmd_topic, m.effort_command_msg(stamp, joint, rec.tau), stamp, stamp)
-            w.write_message(st_topic, m.controller_state_msg(rec), stamp, stamp)
+            w.write_message(st_topic, m.controller_state_msg(stamp, joint, rec), stamp, stamp)
 
 
 def compute_metrics(exp: Experiment, records) -> dict:

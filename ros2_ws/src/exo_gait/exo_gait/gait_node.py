@@ -19,7 +19,10 @@ The gait node: look-ahead reference chunks on /gait/reference, the intention-dri
   one line per second per cause (refused value, ``slow`` in fast mode, repeated ``fast`` ...),
   carrying the count suppressed since the previous one; counts still pending at shutdown are
   logged then.
-* ``/gait/mode`` (``std_msgs/msg/String``, transient-local): ``slow``, ``transition``, ``fast``.
+* ``/gait/mode`` (``exo_msgs/msg/GaitMode``, transient-local), on every mode change: the
+  ``mode`` (``slow``, ``transition``, ``fast``), its ``stamp`` (the /clock time it was seen at),
+  the scheduled switch's ``switch_time`` Ts and ``transient_end`` Ts + T0 (s of sim time; NaN
+  before a switch is scheduled). Before exo_msgs it was a std_msgs/msg/String of the mode.
 * Parameter ``switch_at`` (sim s, negative = none) schedules the same switch for scripted runs.
 * Time: the node's sim time is the newest ``/clock`` stamp it has received; it reads ``/clock``
   reliable keep-last 1 (:data:`exo_graph.qos.CLOCK_LATEST_QOS`: only the newest time matters,
@@ -38,12 +41,14 @@ from typing import Optional
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from exo_msgs.msg import GaitMode
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from exo_description.model import ACTUATED_JOINTS
 from exo_gait.chunks import chunk_from_reference
 from exo_gait.gait import BaseGait, GaitReference, load_gait_config, ModeSwitch
+from exo_gait.messages import gait_mode_msg
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph import realtime
@@ -103,7 +108,9 @@ class GaitNode(Node):
                                              graph_qos.REFERENCE_QOS)
         # the chunks as raw CDR (the bytes of exo_gait.messages.chunk_to_msg; tested)
         self._chunk_codec = JointTrajectoryCodec(ACTUATED_JOINTS, self.chunk_steps, STEP_NS)
-        self.mode_pub = self.create_publisher(String, contract.MODE_TOPIC, graph_qos.MODE_QOS)
+        #: the scheduled slow-to-fast switch (None before one is)
+        self.switch: Optional[ModeSwitch] = None
+        self.mode_pub = self.create_publisher(GaitMode, contract.MODE_TOPIC, graph_qos.MODE_QOS)
         switch_at = float(self.get_parameter('switch_at').value)
         if switch_at >= 0.0:
             self._schedule(int(round(switch_at * 1e9)), 'parameter switch_at')
@@ -117,6 +124,7 @@ class GaitNode(Node):
     def _schedule(self, ts_ns: int, why: str) -> None:
         switch = ModeSwitch(switch_time=ts_ns / 1e9, **self.switch_defaults)
         self.reference = self.reference.with_switch(switch)
+        self.switch = switch
         self.get_logger().info(f'switch to fast mode scheduled at t = {ts_ns / 1e9:.3f} s '
                                f'({why}); transient until {switch.end_time:.3f} s')
 
@@ -181,7 +189,7 @@ class GaitNode(Node):
         mode = self.reference.mode(now_ns / 1e9)
         if mode != self.mode:
             self.mode = mode
-            self.mode_pub.publish(String(data=mode))
+            self.mode_pub.publish(gait_mode_msg(now_ns, mode, self.switch))
             self.get_logger().info(f'gait mode: {mode} at t = {now_ns / 1e9:.3f} s')
 
 

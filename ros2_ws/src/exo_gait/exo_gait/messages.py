@@ -1,20 +1,40 @@
 """
-/gait/reference chunks as ``trajectory_msgs/msg/JointTrajectory`` (both directions).
+The gait layer's messages.
 
-``header.stamp`` = the chunk's first sim-time stamp; point ``i`` has
-``time_from_start = i * step``; positions, velocities and accelerations for the 10 actuated
-joints in ``joint_names`` order.
+* /gait/reference chunks as ``trajectory_msgs/msg/JointTrajectory`` (both directions):
+  ``header.stamp`` = the chunk's first sim-time stamp; point ``i`` has
+  ``time_from_start = i * step``; positions, velocities and accelerations for the 10 actuated
+  joints in ``joint_names`` order.
+* /gait/mode as ``exo_msgs/msg/GaitMode`` (:func:`gait_mode_msg`): the mode, when it was seen,
+  and the scheduled switch's Ts and Ts + T0 (NaN before a switch is scheduled).
 """
 
 from __future__ import annotations
 
+import math
+from typing import Optional
+
 from builtin_interfaces.msg import Duration
+from exo_msgs.msg import GaitMode
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from exo_gait.chunks import Chunk
 from exo_graph.codecs import decode_joint_trajectory
 from exo_graph.contract import STEP_NS
 from exo_graph.stamps import stamp_ns_of, time_msg
+
+
+def gait_mode_msg(stamp_ns: int, mode: str, switch=None) -> GaitMode:
+    """
+    Build the /gait/mode message of ``mode`` seen at sim time ``stamp_ns``.
+
+    ``switch`` is the scheduled :class:`exo_gait.gait.ModeSwitch` (its ``switch_time`` Ts and
+    ``end_time`` Ts + T0, s), or None before one is (both times NaN).
+    """
+    ts: Optional[float] = None if switch is None else float(switch.switch_time)
+    return GaitMode(stamp=time_msg(stamp_ns), mode=mode,
+                    switch_time=math.nan if ts is None else ts,
+                    transient_end=math.nan if switch is None else float(switch.end_time))
 
 
 def _duration(ns: int) -> Duration:

@@ -21,8 +21,10 @@ seen the names before is one ``struct.unpack_from``.
   the names section cached).
 * The effort command (a JointState with one name and one effort): :class:`EffortCommandCodec`,
   :func:`decode_effort_command`.
-* ``std_msgs/msg/Float64MultiArray`` with one dimension (controller_state):
-  :class:`Float64MultiArrayCodec`, :func:`decode_float64_multi_array`.
+* ``exo_msgs/msg/ControllerState`` (controller_state): :class:`ControllerStateCodec` (fixed
+  joint, empty frame id), :func:`decode_controller_state` (any ControllerState).
+* ``std_msgs/msg/Float64MultiArray`` with one dimension (controller_state of bags written before
+  exo_msgs): :class:`Float64MultiArrayCodec`, :func:`decode_float64_multi_array`.
 * ``rosgraph_msgs/msg/Clock``: :func:`encode_clock`, :func:`decode_clock`.
 * ``trajectory_msgs/msg/JointTrajectory`` (the /gait/reference chunks):
   :class:`JointTrajectoryCodec` (fixed names, points and step), :func:`decode_joint_trajectory`
@@ -49,7 +51,8 @@ __all__ = [
     'CDR_LE_HEADER', 'JointStateView', 'JointStateCodec', 'JointStateDecoder',
     'decode_joint_state', 'EffortCommandCodec', 'decode_effort_command',
     'MultiArrayDimensionView', 'Float64MultiArrayView', 'Float64MultiArrayCodec',
-    'decode_float64_multi_array', 'encode_clock', 'decode_clock',
+    'decode_float64_multi_array', 'CONTROLLER_STATE_VALUES', 'ControllerStateView',
+    'ControllerStateCodec', 'decode_controller_state', 'encode_clock', 'decode_clock',
     'JointTrajectoryCodec', 'JointTrajectoryPointView', 'JointTrajectoryView',
     'decode_joint_trajectory',
 ]
@@ -837,6 +840,170 @@ def decode_float64_multi_array(data) -> Float64MultiArrayView:
         dims.append(MultiArrayDimensionView(label, size, stride))
     data_offset = r.u32('layout.data_offset')
     return Float64MultiArrayView(tuple(dims), data_offset, r.doubles('data'))
+
+
+# ---------------------------------------------------------------------------------------------
+# exo_msgs/msg/ControllerState
+
+#: The number of float64 fields after ``joint`` (the step record, exo_control.laws.FIELDS).
+CONTROLLER_STATE_VALUES = 11
+
+
+class ControllerStateView(NamedTuple):
+    """
+    The fields of a decoded ``exo_msgs/msg/ControllerState``.
+
+    Attributes
+    ----------
+    stamp_ns : int
+        ``header.stamp`` in integer nanoseconds.
+    frame_id : str
+        ``header.frame_id`` (empty in the graph's messages).
+    joint : str
+        The joint.
+    values : tuple of float
+        The 11 float64 fields ``q_d`` ... ``tau``, in message order (exo_control.laws.FIELDS).
+
+    """
+
+    stamp_ns: int
+    frame_id: str
+    joint: str
+    values: Tuple[float, ...]
+
+
+class ControllerStateCodec:
+    """
+    Encoder of ``exo_msgs/msg/ControllerState`` for one joint (``header.frame_id`` empty).
+
+    The header's frame id, the joint name and the padding before the doubles are laid out when
+    the codec is made; :meth:`encode` is one ``struct.pack`` of the stamp and the 11 doubles. The
+    result equals the wire bytes of
+    ``exo_control.messages.controller_state_msg(stamp_ns, joint, record)``.
+
+    Parameters
+    ----------
+    joint : str
+        ``joint`` of every message.
+
+    """
+
+    __slots__ = ('joint', '_pack', '_pack_stamped', '_middle')
+
+    def __init__(self, joint: str):
+        self.joint = joint
+        layout = _Layout()
+        layout.slot('iI', 8, 4)
+        layout.string('', 'ControllerStateCodec frame_id')
+        layout.string(joint, 'ControllerStateCodec joint')
+        layout.slot(f'{CONTROLLER_STATE_VALUES}d', 8 * CONTROLLER_STATE_VALUES, 8)
+        packer = layout.finish()
+        self._pack = packer.pack
+        header, self._middle = layout.runs
+        assert header == CDR_LE_HEADER
+        # the same layout with the encapsulation header and the stamp as one 12-byte run
+        self._pack_stamped = struct.Struct(
+            '<12s' + packer.format[len('<4siI'):]).pack
+
+    def encode_stamped(self, stamped: bytes, values: Sequence[float]) -> bytes:
+        """
+        Serialize one step record with the stamp of an already encoded message.
+
+        The hot path of the controller node: ``stamped`` is the wire bytes of a message of the
+        same stamp that also begins with a ``std_msgs/Header`` (the step's effort command, from
+        :class:`EffortCommandCodec`), so its first 12 bytes are this message's encapsulation
+        header and ``header.stamp``. They are copied as they are (``struct``'s ``12s`` takes
+        the first 12 bytes): no stamp split, one ``struct.pack``, as fast as the
+        Float64MultiArray encode of the old contract.
+
+        ``stamped`` is not checked (a check would cost what this saves): it must come from
+        one of this module's encoders of a message with a header.
+
+        Raises
+        ------
+        ValueError
+            ``stamped`` that is not bytes, not 11 float values.
+
+        """
+        try:
+            return self._pack_stamped(stamped, self._middle, *values)
+        except (struct.error, TypeError):
+            pass
+        if not isinstance(stamped, (bytes, bytearray)):
+            raise ValueError(f'ControllerStateCodec: stamped is a {type(stamped).__name__}, '
+                             'not bytes')
+        _check_doubles('ControllerStateCodec', 'values', values, CONTROLLER_STATE_VALUES)
+        raise AssertionError('unreachable')  # pragma: no cover
+
+    def encode(self, stamp_ns: int, values: Sequence[float]) -> bytes:
+        """
+        Serialize one step record.
+
+        Parameters
+        ----------
+        stamp_ns : int
+            ``header.stamp`` (the stamp of the state the step answered), integer ns.
+        values : sequence of float
+            The 11 values (a StepRecord, a tuple, a list).
+
+        Returns
+        -------
+        bytes
+            The message as a subscriber in another process receives it.
+
+        Raises
+        ------
+        ValueError
+            A stamp outside the int32 seconds, not 11 values, a value that is not a float.
+
+        """
+        try:
+            sec, nanosec = divmod(stamp_ns, _NS)
+            return self._pack(CDR_LE_HEADER, sec, nanosec, self._middle, *values)
+        except (struct.error, TypeError):
+            pass
+        # Slow path: for the ValueError that says what is wrong.
+        sec, nanosec = _split_stamp(stamp_ns, 'ControllerStateCodec')
+        _check_doubles('ControllerStateCodec', 'values', values, CONTROLLER_STATE_VALUES)
+        return self._pack(CDR_LE_HEADER, sec, nanosec, self._middle, *values)
+
+    def __repr__(self) -> str:
+        return f'ControllerStateCodec({self.joint!r})'
+
+
+_CONTROLLER_STATE_VALUES = struct.Struct(f'<{CONTROLLER_STATE_VALUES}d')
+
+
+def decode_controller_state(data) -> ControllerStateView:
+    """
+    Decode any ``exo_msgs/msg/ControllerState`` from CDR.
+
+    Parameters
+    ----------
+    data : bytes-like
+        Serialized message.
+
+    Returns
+    -------
+    ControllerStateView
+        The message's fields.
+
+    Raises
+    ------
+    ValueError
+        Malformed or truncated data.
+
+    """
+    r = _Reader(_as_bytes(data), 'ControllerState')
+    stamp_ns = r.stamp()
+    frame_id = r.string('header.frame_id')
+    joint = r.string('joint')
+    pos = r.pos = r.pos + (4 - r.pos) % 8
+    size = _CONTROLLER_STATE_VALUES.size
+    if pos + size > r.end:
+        raise r.truncated(size, 'the values')
+    return ControllerStateView(stamp_ns, frame_id, joint,
+                               _CONTROLLER_STATE_VALUES.unpack_from(r.data, pos))
 
 
 # ---------------------------------------------------------------------------------------------
