@@ -72,4 +72,4 @@ def test_flake8_tests_pyflakes(flake8_config, monkeypatch, capsys):
 
 
 def test_every_package_is_linted():
-    assert len(PACKAGES) == 8 and all(os.path.isdir(p) for p in PACKAGES.values())
+    assert len(PACKAGES) == 9 and all(os.path.isdir(p) for p in PACKAGES.values())

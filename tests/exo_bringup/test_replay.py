@@ -179,9 +179,10 @@ def test_recording_keeps_the_answered_prefix(tmp_path):
 
 
 def _controller_state(q_d, qdot_d):
+    """A controller_state of the old contract (Float64MultiArray): old bags are still read."""
     from exo_control.laws import StepRecord
-    from exo_control.messages import controller_state_msg
-    return controller_state_msg(StepRecord(q_d, qdot_d, *([0.0] * 9)))
+    from exo_control.messages import float64_multi_array_state_msg
+    return float64_multi_array_state_msg(StepRecord(q_d, qdot_d, *([0.0] * 9)))
 
 
 def _gain_event(stamp, **values):

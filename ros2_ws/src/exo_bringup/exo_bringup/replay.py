@@ -160,9 +160,10 @@ def _fmt_t(stamp_ns: int) -> str:
     return f'{stamp_ns / 1e9:.3f} s'
 
 
-def _check_type(path: str, topics: dict, topic: str, type_name: str) -> None:
+def _check_type(path: str, topics: dict, topic: str, type_name: str, *old: str) -> None:
+    """Refuse a topic of another type than ``type_name`` (or an ``old`` one of older bags)."""
     info = topics.get(topic)
-    if info is not None and info.type != type_name:
+    if info is not None and info.type != type_name and info.type not in old:
         raise ReplayError(f'{path}: {topic} has type {info.type}, expected {type_name}')
 
 
@@ -228,8 +229,12 @@ def load_recording(path, *, joints: Optional[Sequence[str]] = None,
     if mode == 'recorded':
         recording.chunks = _recorded_chunks(path, raw_chunks)
     else:
+        from exo_graph import contract
+        typed = {j for j in selected
+                 if getattr(topics.get(contract.controller_state_topic(j)), 'type', None)
+                 == contract.CONTROLLER_STATE_TYPE}
         rows = _reference_rows(path, selected, stamps, cmd_order, ctrl_rows,
-                               required=mode == 'controller_state')
+                               required=mode == 'controller_state', typed=typed)
         if mode == 'controller_state':
             recording.chunks = _rebuilt_chunks(path, selected, stamps, rows)
         else:
@@ -267,7 +272,7 @@ def _select_joints(path, topics, joints) -> List[str]:
         _check_type(path, topics, contract.effort_command_topic(j),
                     contract.EFFORT_COMMAND_TYPE)
         _check_type(path, topics, contract.controller_state_topic(j),
-                    contract.CONTROLLER_STATE_TYPE)
+                    contract.CONTROLLER_STATE_TYPE, contract.LEGACY_CONTROLLER_STATE_TYPE)
         _check_type(path, topics, contract.gain_changes_topic(j), contract.GAIN_CHANGES_TYPE)
     return selected
 
@@ -429,21 +434,39 @@ def _recorded_chunks(path: str, raw_chunks: List[bytes]) -> List[Tuple[int, int,
     return out
 
 
-def _reference_rows(path, joints, stamps, cmd_order, ctrl_rows, *, required: bool):
+def _reference_rows(path, joints, stamps, cmd_order, ctrl_rows, *, required: bool,
+                    typed=frozenset()):
     """
     Per joint, ``(q_d, qdot_d)`` of each replayed step from the recorded controller_state.
 
     The i-th controller_state of a joint belongs to its i-th effort command (both are published
     by the same step). Returns None for a joint without controller_state when not ``required``.
+    ``typed``: the joints whose controller_state is an ``exo_msgs/msg/ControllerState`` (its
+    header stamp says the step); the others are the Float64MultiArray of older bags.
     """
     from rclpy.serialization import deserialize_message
     from std_msgs.msg import Float64MultiArray
     from exo_control.laws import FIELDS
     from exo_graph import contract
+    from exo_graph.codecs import decode_controller_state
     rows = {}
     for joint in joints:
         raw = ctrl_rows[joint]
         topic = contract.controller_state_topic(joint)
+        if raw and joint in typed:  # exo_msgs/msg/ControllerState: the stamp is in the header
+            by_stamp = {}
+            for data in raw:
+                try:
+                    view = decode_controller_state(data)
+                except ValueError as exc:
+                    raise ReplayError(f'{path}: {topic}: {exc}') from None
+                by_stamp.setdefault(view.stamp_ns, (view.values[0], view.values[1]))
+            missing = [s for s in stamps if s not in by_stamp]
+            if missing:
+                raise ReplayError(f'{path}: {topic} has no message for the step at t = '
+                                  f'{_fmt_t(missing[0])}: cannot rebuild its reference')
+            rows[joint] = [by_stamp[s] for s in stamps]
+            continue
         if not raw:
             if required:
                 raise ReplayError(f'{path}: no /gait/reference and no {topic} to rebuild the '

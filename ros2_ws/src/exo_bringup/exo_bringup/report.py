@@ -13,13 +13,17 @@ graph's recorder) and writes into ``DIR``:
 
 Where the numbers come from: the rows of ``/<joint>/controller_state`` (the controllers' step
 records, :data:`exo_control.laws.FIELDS`), put on the sim-time axis of the state each answers.
-That stamp is taken from the joint's ``/<joint>/effort_command`` (published just before the
-controller_state of the same step: paired by publish time), or, when that pairing is not
-possible, from the latest ``/joint_states`` received before the row (log time). The samples
-common to all joints are kept (needed for the feet). The switch time is read from
-``/gait/mode`` (``transition`` starts at ``Ts``, ``fast`` at ``Ts + T0``, mapped to sim time
-through ``/clock``); without that topic it is reported as unknown (null), never guessed from
-``q_d``, unless ``--switch-at`` gives it.
+In an ``exo_msgs/msg/ControllerState`` that is its ``header.stamp``. A bag written before
+exo_msgs has ``std_msgs/msg/Float64MultiArray`` rows without a stamp: it is then taken from the
+joint's ``/<joint>/effort_command`` (published just before the controller_state of the same
+step: paired by publish time), or, when that pairing is not possible, from the latest
+``/joint_states`` received before the row (log time). The samples common to all joints are
+kept (needed for the feet). The switch time is read from ``/gait/mode``: an
+``exo_msgs/msg/GaitMode`` carries it (``switch_time`` = Ts, ``transient_end`` = Ts + T0); in an
+old bag's ``std_msgs/msg/String`` modes, ``transition`` starts at ``Ts`` and ``fast`` at
+``Ts + T0``, mapped to sim time through ``/clock`` (to within one clock period). Without that
+topic it is reported as unknown (null), never guessed from ``q_d``, unless ``--switch-at``
+gives it.
 
 Exit codes: 0 when the metrics were written (a figure whose topics a bag lacks is skipped with a
 message); 2 for a usage error, an unreadable bag or a bag of another robot or controller layout
@@ -48,12 +52,14 @@ from exo_bringup.figures import AXES, FIGURES, Series, Switch
 from exo_description.model import ACTUATED_JOINTS, ACTUATED_LEG_JOINTS, ALL_JOINTS, SIDES
 from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, controller_state_topic,
                                 CONTROLLER_STATE_TYPE, effort_command_topic, EFFORT_COMMAND_TYPE,
-                                JOINT_STATES_TOPIC, JOINT_STATES_TYPE, MODE_TOPIC, MODE_TYPE,
-                                MODES, TRUE_JOINT_STATES_TOPIC, TRUE_JOINT_STATES_TYPE)
+                                JOINT_STATES_TOPIC, JOINT_STATES_TYPE,
+                                LEGACY_CONTROLLER_STATE_TYPE, LEGACY_MODE_TYPE, MODE_TOPIC,
+                                MODE_TYPE, MODES, TRUE_JOINT_STATES_TOPIC, TRUE_JOINT_STATES_TYPE)
 from exo_graph.runtime import quiet_when_stdout_closed
 
 __all__ = ['ReportError', 'Run', 'main', 'parse_bag_arg', 'default_label', 'parse_zoom',
-           'pair_stamps', 'stamps_from_log', 'align', 'switch_from_modes', 'ratio',
+           'pair_stamps', 'stamps_from_log', 'align', 'switch_from_modes',
+           'switch_from_gait_modes', 'ratio',
            'ratios', 'read_run', 'bag_metrics', 'render_html']
 
 PROG = 'report'
@@ -334,6 +340,23 @@ def switch_from_modes(times_s: Sequence[float], modes: Sequence[str]
     return None, 'no switch: /gait/mode stayed slow'
 
 
+def switch_from_gait_modes(switch_times: Sequence[float], transient_ends: Sequence[float]
+                           ) -> Tuple[Optional[Switch], str]:
+    """
+    Return the mode switch from ``exo_msgs/msg/GaitMode`` messages (in time order).
+
+    The newest message with a switch scheduled (``switch_time`` not NaN) gives ``Ts`` and
+    ``T0 = transient_end - switch_time``, exactly as the gait node held them (no /clock
+    mapping). All NaN: no switch was scheduled during the bag.
+    """
+    for ts, te in zip(reversed(switch_times), reversed(transient_ends)):
+        if math.isfinite(ts):
+            t0 = te - ts if math.isfinite(te) else None
+            return Switch(float(ts), t0, MODE_TOPIC), \
+                'Ts and Ts+T0 from /gait/mode (GaitMode switch_time and transient_end)'
+    return None, 'no switch: /gait/mode never had a switch scheduled'
+
+
 def ratio(value, reference) -> Optional[float]:
     """``value / reference``; None when either is missing or no number, or the reference is 0."""
     if not all(isinstance(x, (int, float)) and not isinstance(x, bool)
@@ -531,6 +554,7 @@ def _read(bag, path, label, quiet, switch_at, transient) -> Run:
     sel = _select_topics(bag, path, notes)
     decode = _Decoder(bag, path)
     _check_first_messages(bag, path, sel, decode, CONTROLLER_STATE_LABEL, width)
+
     wall0 = time.perf_counter()
     raw = _collect(bag, path, sel, decode, CONTROLLER_STATE_LABEL, width, quiet, notes)
     common, records, dropped, dt, timing = _time_axis(path, sel, raw)
@@ -558,6 +582,7 @@ def _select_topics(bag, path, notes: List[str]) -> SimpleNamespace:
         raise ReportError(f'{path}: /joint_states has type {js.type}, not {JOINT_STATES_TYPE}: '
                           f'a bag of another robot')
     cs_topic = {}
+    typed_cs = set()  # the exo_msgs/msg/ControllerState topics (the others: old bags)
     missing = []
     for joint in ACTUATED_JOINTS:
         topic = controller_state_topic(joint)
@@ -565,11 +590,13 @@ def _select_topics(bag, path, notes: List[str]) -> SimpleNamespace:
         if info is None or info.count == 0:
             missing.append(topic)
             continue
-        if info.type != CONTROLLER_STATE_TYPE:
+        if info.type not in (CONTROLLER_STATE_TYPE, LEGACY_CONTROLLER_STATE_TYPE):
             raise ReportError(f'{path}: {topic} has type {info.type}, not '
-                              f'{CONTROLLER_STATE_TYPE}: a bag of another robot/controller '
-                              f'layout')
+                              f'{CONTROLLER_STATE_TYPE} (or {LEGACY_CONTROLLER_STATE_TYPE} of '
+                              f'an old bag): a bag of another robot/controller layout')
         cs_topic[topic] = joint
+        if info.type == CONTROLLER_STATE_TYPE:
+            typed_cs.add(topic)
     if not cs_topic:
         raise ReportError(f'{path}: no /<joint>/controller_state topic of any actuated joint '
                           f'(e.g. {controller_state_topic(ACTUATED_JOINTS[0])}): no metrics '
@@ -581,13 +608,14 @@ def _select_topics(bag, path, notes: List[str]) -> SimpleNamespace:
         if info is not None and info.count and info.type == EFFORT_COMMAND_TYPE:
             cmd_topic[topic] = joint
     optional = {}
-    for topic, type_name in ((MODE_TOPIC, MODE_TYPE), (CLOCK_TOPIC, CLOCK_TYPE)):
+    for topic, type_names in ((MODE_TOPIC, (MODE_TYPE, LEGACY_MODE_TYPE)),
+                              (CLOCK_TOPIC, (CLOCK_TYPE,))):
         info = topics.get(topic)
         if info is not None and info.count:
-            if info.type == type_name:
+            if info.type in type_names:
                 optional[topic] = info
             else:
-                notes.append(f'{topic} has type {info.type}, not {type_name}: ignored')
+                notes.append(f'{topic} has type {info.type}, not {type_names[0]}: ignored')
     truth = topics.get(TRUE_JOINT_STATES_TOPIC)
     if truth is not None and truth.count:
         if truth.type == TRUE_JOINT_STATES_TYPE:
@@ -603,8 +631,10 @@ def _select_topics(bag, path, notes: List[str]) -> SimpleNamespace:
         wanted.append(MODE_TOPIC)
         if CLOCK_TOPIC in optional:
             wanted.append(CLOCK_TOPIC)
-    return SimpleNamespace(cs_topic=cs_topic, cmd_topic=cmd_topic, missing=missing,
-                           has_mode=has_mode, wanted=wanted,
+    typed_mode = has_mode and optional[MODE_TOPIC].type == MODE_TYPE
+    return SimpleNamespace(cs_topic=cs_topic, typed_cs=typed_cs, cmd_topic=cmd_topic,
+                           missing=missing, has_mode=has_mode, typed_mode=typed_mode,
+                           wanted=wanted,
                            counts={t: topics[t].count for t in wanted})
 
 
@@ -635,10 +665,27 @@ def _check_first_messages(bag, path, sel, decode, label: str, width: int) -> Non
             _check_names(path, tuple(decode(m).name))
             seen_js = True
         elif m.topic in sel.cs_topic and not seen_cs:
-            _check_layout(path, m.topic, decode(m), label, width)
+            if m.topic in sel.typed_cs:
+                _decode_state(path, m, sel.cs_topic[m.topic])
+            else:
+                _check_layout(path, m.topic, decode(m), label, width)
             seen_cs = True
         if seen_js and seen_cs:
             break
+
+
+def _decode_state(path, m, joint: str):
+    """Decode a controller_state message (a ``ControllerStateView``); ReportError if bad."""
+    from exo_graph.codecs import decode_controller_state
+    try:
+        view = decode_controller_state(m.data)
+    except ValueError as exc:
+        raise ReportError(f'{path}: {m.topic}: cannot decode the message logged at '
+                          f'{m.log_time_ns} ns ({exc})') from None
+    if view.joint != joint:
+        raise ReportError(f'{path}: {m.topic}: a ControllerState of joint {view.joint!r}, not '
+                          f'{joint!r}: a bag of another robot/controller layout')
+    return view
 
 
 def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
@@ -655,9 +702,11 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
         cs_rows={t: np.empty((counts[t], width)) for t in sel.cs_topic},
         cs_log={t: np.empty(counts[t], dtype=np.int64) for t in sel.cs_topic},
         cs_pub={t: np.empty(counts[t], dtype=np.int64) for t in sel.cs_topic},
+        cs_stamp={t: np.empty(counts[t], dtype=np.int64) for t in sel.typed_cs},
         cmd_pub={t: np.empty(counts[t], dtype=np.int64) for t in sel.cmd_topic},
         cmd_stamp={t: np.empty(counts[t], dtype=np.int64) for t in sel.cmd_topic},
-        fill=dict.fromkeys(sel.wanted, 0), modes=[], clock_log=[], clock_stamp=[])
+        fill=dict.fromkeys(sel.wanted, 0), modes=[], mode_times=[], clock_log=[],
+        clock_stamp=[])
     names = None
     order = {}   # joint name order of a state topic -> index into it of each of ALL_JOINTS
     n = 0
@@ -665,7 +714,14 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
     for m in bag.messages(sel.wanted):
         topic = m.topic
         k = raw.fill[topic]
-        if topic in sel.cs_topic:
+        if topic in sel.typed_cs:
+            view = _decode_state(path, m, sel.cs_topic[topic])
+            _check_room(path, topic, k, raw.cs_log[topic])
+            raw.cs_rows[topic][k] = view.values
+            raw.cs_stamp[topic][k] = view.stamp_ns
+            raw.cs_log[topic][k] = m.log_time_ns
+            raw.cs_pub[topic][k] = m.publish_time_ns
+        elif topic in sel.cs_topic:
             msg = decode(m)
             dims = msg.layout.dim
             if len(dims) == 0 or dims[0].label != label or len(msg.data) != width:
@@ -695,6 +751,10 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
             msg = decode(m)
             _check_room(path, topic, k, raw.states[topic][0])
             _store_state(raw.states[topic], k, msg, order)
+        elif topic == MODE_TOPIC and sel.typed_mode:
+            msg = decode(m)
+            raw.modes.append((m.log_time_ns, msg.mode))
+            raw.mode_times.append((msg.switch_time, msg.transient_end))
         elif topic == MODE_TOPIC:
             raw.modes.append((m.log_time_ns, decode(m).data.strip().lower()))
         elif topic == CLOCK_TOPIC:
@@ -750,11 +810,16 @@ def _check_room(path, topic: str, k: int, array) -> None:
 def _time_axis(path, sel, raw):
     """Return ``(common stamps, records, dropped, dt, timing)``: the rows on one sim-time axis."""
     stamps, rows = {}, {}
-    paired, by_log = [], []
+    paired, by_log, stamped = [], [], []
     for topic, joint in sel.cs_topic.items():
         k = raw.fill[topic]
         st = None
         cmd = effort_command_topic(joint)
+        if topic in sel.typed_cs:
+            stamps[joint] = raw.cs_stamp[topic][:k]
+            rows[joint] = raw.cs_rows[topic][:k]
+            stamped.append(joint)
+            continue
         if cmd in sel.cmd_topic:
             kc = raw.fill[cmd]
             st = pair_stamps(raw.cs_pub[topic][:k], raw.cmd_pub[cmd][:kc],
@@ -771,8 +836,14 @@ def _time_axis(path, sel, raw):
                   + ', '.join(by_log))
         if paired:
             timing += '; effort_command stamps paired by publish time for the others'
-    else:
+        if stamped:
+            timing += '; the ControllerState header stamps for ' + ', '.join(stamped)
+    elif paired:
         timing = 'stamps of the effort_command answered (paired by publish time)'
+        if stamped:
+            timing += '; the ControllerState header stamps for ' + ', '.join(stamped)
+    else:
+        timing = 'the ControllerState header stamps (the state each step answered)'
     common, records, dropped = align(stamps, rows)
     if common.size < 2:
         raise ReportError(f'{path}: fewer than 2 samples common to the controller_state topics '
@@ -783,7 +854,13 @@ def _time_axis(path, sel, raw):
 
 def _switch_of(sel, raw, common, notes: List[str], switch_at, transient):
     """``(Switch or None, note)`` from ``/gait/mode`` (mapped to sim time), else the option."""
-    if sel.has_mode:
+    if sel.typed_mode:
+        unknown = sorted({m for _, m in raw.modes if m not in MODES})
+        if unknown:
+            notes.append(f'/gait/mode values {unknown} ignored (known: {", ".join(MODES)})')
+        switch, switch_note = switch_from_gait_modes([a for a, _ in raw.mode_times],
+                                                     [b for _, b in raw.mode_times])
+    elif sel.has_mode:
         mode_log = np.array([t for t, _ in raw.modes], dtype=np.int64)
         if raw.clock_log:
             mode_ns = stamps_from_log(mode_log, raw.clock_log, raw.clock_stamp)

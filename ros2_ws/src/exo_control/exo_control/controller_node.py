@@ -76,7 +76,6 @@ from rclpy.exceptions import InvalidParameterTypeException, ParameterUninitializ
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
-from exo_msgs.msg import ControllerState
 from trajectory_msgs.msg import JointTrajectory
 
 from exo_control.gains import gains_for, GainsError, load_gains
@@ -94,6 +93,7 @@ from exo_graph.runtime import (all_acknowledged, declare_realtime, declare_scena
                                log_outcome, ProcessExit, run_nodes)
 from exo_graph.stamps import time_msg
 from exo_graph.throttle import shorten, Throttle
+from exo_msgs.msg import ControllerState
 
 #: At most one line per this many seconds per cause of a per-message warning.
 _LOG_THROTTLE_S = 1.0

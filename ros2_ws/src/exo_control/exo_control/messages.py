@@ -16,12 +16,12 @@ from __future__ import annotations
 from typing import Iterable
 
 from sensor_msgs.msg import JointState
-from exo_msgs.msg import ControllerState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from exo_control.laws import FIELDS
 from exo_graph.contract import controller_state_topic, effort_command_topic
 from exo_graph.stamps import time_msg
+from exo_msgs.msg import ControllerState
 
 #: ``layout.dim[0].label`` of every controller_state message of the old contract
 #: (std_msgs/msg/Float64MultiArray, bags written before exo_msgs).

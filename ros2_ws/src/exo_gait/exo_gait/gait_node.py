@@ -41,7 +41,6 @@ from typing import Optional
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from exo_msgs.msg import GaitMode
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
@@ -57,6 +56,7 @@ from exo_graph.contract import STEP_NS
 from exo_graph.runtime import (declare_realtime, declare_scenario, log_outcome, ProcessExit,
                                run_nodes)
 from exo_graph.throttle import shorten, Throttle
+from exo_msgs.msg import GaitMode
 
 #: Minimum wall time between two log lines of one cause (s).
 LOG_PERIOD_S = 1.0

@@ -15,13 +15,13 @@ import math
 from typing import Optional
 
 from builtin_interfaces.msg import Duration
-from exo_msgs.msg import GaitMode
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from exo_gait.chunks import Chunk
 from exo_graph.codecs import decode_joint_trajectory
 from exo_graph.contract import STEP_NS
 from exo_graph.stamps import stamp_ns_of, time_msg
+from exo_msgs.msg import GaitMode
 
 
 def gait_mode_msg(stamp_ns: int, mode: str, switch=None) -> GaitMode:
