@@ -135,6 +135,9 @@ class GraphRun:
         Sim time (s) of the last ``/clock`` seen when ``fast`` was published; None if not.
     log_path : pathlib.Path
         The launch's output.
+    switch_time : float or None
+        Ts (sim s): ``switch_time`` of the newest ``exo_msgs/msg/GaitMode`` on ``/gait/mode``
+        with a switch scheduled; None if none was seen.
 
     """
 
@@ -143,6 +146,7 @@ class GraphRun:
     rows: Dict[str, list] = field(default_factory=dict)
     intention_sent_at: Optional[float] = None
     log_path: Optional[Path] = None
+    switch_time: Optional[float] = None
 
 
 def recorded_topics() -> List[str]:
@@ -218,7 +222,8 @@ def run_graph(cmd: Sequence[str], *, duration: float, intention_at: Optional[flo
     finally:
         watcher.close()
     return GraphRun(code=code, wall_s=wall, rows=watcher.rows,
-                    intention_sent_at=watcher.sent_at, log_path=log_path)
+                    intention_sent_at=watcher.sent_at, log_path=log_path,
+                    switch_time=watcher.switch_time)
 
 
 class _Observer:
@@ -242,7 +247,8 @@ class _Observer:
         from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,
                                ReliabilityPolicy)
         from rosgraph_msgs.msg import Clock
-        from std_msgs.msg import Float64MultiArray, String
+        from exo_msgs.msg import ControllerState, GaitMode
+        from std_msgs.msg import String
 
         from exo_description.model import ACTUATED_JOINTS
         from exo_graph import contract
@@ -265,10 +271,14 @@ class _Observer:
         self._states = []
         if collect:
             self._states = [(j, self.node.create_subscription(
-                Float64MultiArray, contract.controller_state_topic(j), _never, keep_all,
+                ControllerState, contract.controller_state_topic(j), _never, keep_all,
                 raw=True)) for j in ACTUATED_JOINTS]
         self._clock = self.node.create_subscription(Clock, contract.CLOCK_TOPIC, _never,
                                                     latest, raw=True)
+        #: Ts (sim s) from /gait/mode's GaitMode.switch_time, once the gait has scheduled it
+        self.switch_time: Optional[float] = None
+        self._mode = self.node.create_subscription(GaitMode, contract.MODE_TOPIC, _never,
+                                                   graph_qos.MODE_QOS)
         self._string = String
         self.intention = self.node.create_publisher(String, contract.INTENTION_TOPIC,
                                                     graph_qos.INTENTION_QOS)
@@ -286,7 +296,15 @@ class _Observer:
 
     def _take(self) -> None:
         """Take the newest /clock and (collecting) every queued controller state."""
-        from exo_graph.codecs import decode_clock, decode_float64_multi_array
+        import math
+        from exo_graph.codecs import decode_clock, decode_controller_state
+        with self._mode.handle:
+            while True:
+                got = self._mode.handle.take_message(self._mode.msg_type, False)
+                if got is None:
+                    break
+                if math.isfinite(got[0].switch_time):
+                    self.switch_time = float(got[0].switch_time)
         item = _take_last(self._clock)
         if item is not None:
             try:
@@ -300,7 +318,7 @@ class _Observer:
                     got = sub.handle.take_message(sub.msg_type, True)
                     if got is None:
                         break
-                    rows.append(tuple(decode_float64_multi_array(got[0]).data))
+                    rows.append(decode_controller_state(got[0]).values)
 
     def _ready_to_start(self) -> bool:
         node = self.node
@@ -513,7 +531,9 @@ def main(args=None) -> int:
                                 records, true_qdot, field_names=FIELDS)
         for joint, value in tde.items():
             body['joints'][joint]['tde_error'] = value
-    switch = switch_time_from_log(log_path)
+    # Ts from /gait/mode (GaitMode.switch_time); the gait's log line only if none was seen
+    switch = result.switch_time if result.switch_time is not None else \
+        switch_time_from_log(log_path)
     metrics = {'controller': ns.controller, 'scenario': scenario.name,
                'gains_file': os.fspath(gains_path), 'duration_s': ns.duration,
                'switch_at_s': switch,

@@ -244,6 +244,8 @@ def _attempt(payload: Mapping, say, stopper: _Stopper, attempt: int) -> dict:
               'ros_domain_id': used_domain, 'env_ros_domain_id': os.environ['ROS_DOMAIN_ID'],
               'attempt': attempt, 'host': socket.gethostname(), 'pid': os.getpid(),
               'intention_sent_at_s': result.intention_sent_at,
+              # Ts from /gait/mode (GaitMode.switch_time), and as the gait logged it
+              'switch_s': result.switch_time,
               'switch_logged_s': switch_time_from_log(log_path),
               'sim_wall_s': result.wall_s, 'total_wall_s': total,
               'rtf': duration / result.wall_s if result.wall_s > 0 else None}
