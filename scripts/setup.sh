@@ -67,6 +67,14 @@ if [ -n "$tests" ] && [ "$(cat "$venv/.exo-test-stamp" 2>/dev/null)" != "$(sha25
   sha256sum < requirements-test.txt | cut -d' ' -f1 > "$venv/.exo-test-stamp"
 fi
 
+# The live bridge's schema test decodes with Lichtblick's npm decoders (pinned in
+# tests/tools/npm/lichtblick/package-lock.json): the tests' set-up only; skipped without npm.
+if [ -n "$tests" ] && command -v npm >/dev/null 2>&1 && [ ! -d tests/tools/npm/lichtblick/node_modules ]; then
+  log "installing Lichtblick's message decoders (npm ci)"
+  npm ci --prefix tests/tools/npm/lichtblick --no-audit --no-fund > "$venv/npm-install.log" 2>&1 || {
+    echo "setup: npm ci in tests/tools/npm/lichtblick failed (see $venv/npm-install.log)" >&2; exit 1; }
+fi
+
 # The report page test (tests/exo_bringup/test_report_browser.py) opens report.html in Debian's
 # headless Chromium: the tests' set-up only.
 if [ -n "$tests" ] && { [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; }; then

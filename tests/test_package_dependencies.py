@@ -21,6 +21,7 @@ PACKAGES = sorted(p.name for p in SRC.iterdir() if (p / 'package.xml').is_file()
 
 #: Python module (top level) -> rosdep key, for the third-party modules the packages use.
 ROSDEP = {
+    'foxglove': 'python3-foxglove-sdk',
     'numpy': 'python3-numpy',
     'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib',

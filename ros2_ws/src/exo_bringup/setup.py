@@ -28,6 +28,7 @@ setup(
             'report = exo_bringup.report:main',
             'study = exo_bringup.study:main',
             'main_job = exo_bringup.main_job:main',
+            'foxglove_bridge = exo_bringup.foxglove_bridge:entry',
         ],
     },
 )

@@ -25,6 +25,8 @@ launch:
 - arg: {name: noise_qdot_std, default: "0.0", description: "std of Gaussian noise on the published actuated joint velocities, rad/s"}
 - arg: {name: noise_seed, default: "0", description: "seed of the measurement noise generator (integer >= 0)"}
 - arg: {name: stats_file, default: "", description: "realtime: the simulator writes its counters and the lateness / command-age histograms (JSON) here at the end"}
+- arg: {name: viz, default: "false", description: "serve the graph's topics to Foxglove / Lichtblick (exo_bringup foxglove_bridge, ws://127.0.0.1:$(var viz_port))"}
+- arg: {name: viz_port, default: "8765", description: "viz: TCP port of the bridge (binds 127.0.0.1)"}
 - arg: {name: wait_for, default: "", description: "comma-separated extra nodes whose /joint_states subscription step 0 waits for (test observers)"}
 
 # The simulator; when recording, step 0 waits until the recorder subscribes (nothing is lost).
@@ -256,3 +258,11 @@ launch:
     - {name: output, value: $(var bag)}
     - {name: custom_data, value: ["scenario=$(var scenario)", "controller=$(var controller)", "gains_file=$(var gains_file)"]}
     - {name: use_sim_time, value: true}
+- node:
+    if: $(var viz)
+    pkg: exo_bringup
+    exec: foxglove_bridge
+    output: screen
+    on_exit: shutdown
+    param:
+    - {name: port, value: $(var viz_port)}
