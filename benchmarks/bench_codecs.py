@@ -56,17 +56,16 @@ def cases():
     from rclpy.serialization import deserialize_message, serialize_message
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
 
     from exo_bag.cdr import cdr_plan, normalized
     from exo_control.laws import FIELDS
-    from exo_control.messages import (CONTROLLER_STATE_LABEL, controller_state_msg,
-                                      effort_command_msg)
+    from exo_control.messages import controller_state_msg, effort_command_msg
     from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
     from exo_graph import codecs
     from exo_sim.messages import clock_msg, joint_state_msg
 
-    plans = {cls: cdr_plan(cls) for cls in (JointState, Float64MultiArray, Clock)}
+    from exo_msgs.msg import ControllerState
+    plans = {cls: cdr_plan(cls) for cls in (JointState, ControllerState, Clock)}
 
     def wire(msg):
         return normalized(serialize_message(msg), plans[type(msg)])
@@ -86,9 +85,9 @@ def cases():
     ec = codecs.EffortCommandCodec(joint)
     ec_msg = effort_command_msg(stamp, joint, 12.5)
     ec_bytes = ec.encode(stamp, 12.5)
-    cs = codecs.Float64MultiArrayCodec(CONTROLLER_STATE_LABEL, len(FIELDS), len(FIELDS))
-    cs_msg = controller_state_msg(record)
-    cs_bytes = cs.encode(record)
+    cs = codecs.ControllerStateCodec(joint)
+    cs_msg = controller_state_msg(stamp, joint, record)
+    cs_bytes = cs.encode(stamp, record)
     clock_bytes = codecs.encode_clock(stamp)
     clock = clock_msg(stamp)
 
@@ -98,7 +97,8 @@ def cases():
         'effort_command': ec_bytes == wire(ec_msg)
         and codecs.decode_effort_command(ec_bytes) == (stamp, joint, 12.5),
         'controller_state': cs_bytes == wire(cs_msg)
-        and codecs.decode_float64_multi_array(cs_bytes).data == record,
+        and cs.encode_stamped(ec_bytes, record) == cs_bytes
+        and tuple(codecs.decode_controller_state(cs_bytes).values) == record,
         'clock': clock_bytes == wire(clock) and codecs.decode_clock(clock_bytes) == stamp,
     }
     return checks, {
@@ -119,11 +119,12 @@ def cases():
             'decode/rclpy': lambda: deserialize_message(ec_bytes, JointState),
         },
         'controller_state': {
-            'encode/codecs': lambda: cs.encode(record),
-            'encode/rclpy': lambda: serialize_message(controller_state_msg(record)),
+            'encode/codecs': lambda: cs.encode(stamp, record),
+            'encode_stamped/codecs': lambda: cs.encode_stamped(ec_bytes, record),
+            'encode/rclpy': lambda: serialize_message(controller_state_msg(stamp, joint, record)),
             'serialize/rclpy': lambda: serialize_message(cs_msg),
-            'decode/codecs': lambda: codecs.decode_float64_multi_array(cs_bytes),
-            'decode/rclpy': lambda: deserialize_message(cs_bytes, Float64MultiArray),
+            'decode/codecs': lambda: codecs.decode_controller_state(cs_bytes),
+            'decode/rclpy': lambda: deserialize_message(cs_bytes, ControllerState),
         },
         'clock': {
             'encode/codecs': lambda: codecs.encode_clock(stamp),

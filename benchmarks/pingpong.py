@@ -8,7 +8,7 @@ Two roles, run as separate processes in the same ROS domain:
     ``/joint_states`` (sensor_msgs/JointState, the 12 joints, stamp k ms) and waits for the
     step-k replies of every expected joint: ``/<joint>/effort_command`` (JointState, 1 joint)
     and, with ``--state-replies wait`` (default), ``/<joint>/controller_state``
-    (std_msgs/Float64MultiArray, 11 doubles). Then it publishes step k+1. Like the graph's
+    (exo_msgs/ControllerState: the stamp, the joint, 11 doubles). Then it publishes step k+1. Like the graph's
     simulator it starts after discovery (every controller node subscribed to /joint_states and
     publishing its replies) and logs ``discovery complete: simulation starts`` and ``run
     complete: N steps``; it exits 0 after N steps, 1 if a step waits longer than
@@ -93,12 +93,12 @@ def _make_sim_node(joints: Sequence[str], steps: int, wait_states: bool, stall_l
     from rclpy.parameter import Parameter
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
 
     from exo_graph import contract
     from exo_graph import qos as graph_qos
     from exo_graph.stamps import stamp_ns_of
     from exo_description.model import ALL_JOINTS
+    from exo_msgs.msg import ControllerState
     from exo_sim.messages import clock_msg, joint_state_msg
 
     class PingPongSim(Node):
@@ -132,7 +132,7 @@ def _make_sim_node(joints: Sequence[str], steps: int, wait_states: bool, stall_l
                     graph_qos.EFFORT_COMMAND_QOS))
                 if wait_states:
                     self.st_subs.append(self.create_subscription(
-                        Float64MultiArray, contract.controller_state_topic(j),
+                        ControllerState, contract.controller_state_topic(j),
                         lambda msg, j=j: self._on_state(j, msg), graph_qos.CONTROLLER_STATE_QOS))
             steady = RosClock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(0.02, self._watchdog, clock=steady)
@@ -168,7 +168,7 @@ def _make_sim_node(joints: Sequence[str], steps: int, wait_states: bool, stall_l
         def _on_state(self, joint: str, msg) -> None:
             if not self.started or self.finished:
                 return
-            # a controller_state carries no stamp: it counts for the step being waited for
+            # counted for the step being waited for (its stamp is that step's)
             self.states.add(joint)
             self._try_advance()
 
@@ -239,9 +239,9 @@ def _make_controller_nodes(joints: Sequence[str], sim_time: bool) -> list:
     from rclpy.node import Node
     from rclpy.parameter import Parameter
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
 
     from exo_control.messages import controller_state_msg, effort_command_msg
+    from exo_msgs.msg import ControllerState
     from exo_graph import contract
     from exo_graph import qos as graph_qos
     from exo_graph.stamps import stamp_ns_of
@@ -255,7 +255,7 @@ def _make_controller_nodes(joints: Sequence[str], sim_time: bool) -> list:
             self.joint = joint
             self.cmd_pub = self.create_publisher(JointState, contract.effort_command_topic(joint),
                                                  graph_qos.EFFORT_COMMAND_QOS)
-            self.state_pub = self.create_publisher(Float64MultiArray,
+            self.state_pub = self.create_publisher(ControllerState,
                                                    contract.controller_state_topic(joint),
                                                    graph_qos.CONTROLLER_STATE_QOS)
             self.create_subscription(JointState, contract.JOINT_STATES_TOPIC, self._on_state,
@@ -264,7 +264,7 @@ def _make_controller_nodes(joints: Sequence[str], sim_time: bool) -> list:
         def _on_state(self, msg) -> None:
             stamp = stamp_ns_of(msg.header.stamp)
             self.cmd_pub.publish(effort_command_msg(stamp, self.joint, 0.0))
-            self.state_pub.publish(controller_state_msg(ZERO_RECORD))
+            self.state_pub.publish(controller_state_msg(stamp, self.joint, ZERO_RECORD))
 
     return [PingPongController(j) for j in joints]
 
