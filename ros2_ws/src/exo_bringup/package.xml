@@ -10,7 +10,6 @@
   <exec_depend>exo_description</exec_depend>
   <exec_depend>exo_graph</exec_depend>
   <exec_depend>exo_sim</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-foxglove-sdk</exec_depend>
   <exec_depend>exo_gait</exec_depend>
   <exec_depend>exo_control</exec_depend>
