@@ -86,8 +86,14 @@ CASES = {
     'realtime_record': ('realtime', 'composed', True),
     'realtime_separate_record': ('realtime', 'separate', True),
 }
+#: Cases that also start the live bridge (``viz:=true``: exo_bringup foxglove_bridge, no
+#: client): what serving the graph costs a realtime run when nobody watches. Not in the
+#: default set; ``--cases realtime,realtime_viz`` pairs them.
+VIZ_CASES = {'realtime_viz': ('realtime', 'composed', False)}
+ALL_CASES = {**CASES, **VIZ_CASES}
 BASELINE = 'lockstep_record'
-REALTIME_CASES = tuple(c for c, (mode, _, _) in CASES.items() if mode == 'realtime')
+REALTIME_CASES = tuple(c for c, (mode, _, _) in CASES.items() if mode == 'realtime') + (
+    'realtime_viz',)
 #: Fast DDS: a domain ID above 232 overflows the UDP port computation.
 DOMAINS = (231, 232)
 RATIO_TARGET = 1.5
@@ -351,7 +357,7 @@ class CpuSampler(threading.Thread):
 
 def run_case(case: str, ns, domain: int, label: str, log_dir: Optional[Path]) -> dict:
     """One launch of ``case`` to its end (or hang); its figures and the raw facts."""
-    mode, layout, record = CASES[case]
+    mode, layout, record = ALL_CASES[case]
     env = ros_env(domain)
     tmp = Path(tempfile.mkdtemp(prefix=f'bench_realtime_{case}_'))
     argv = ['ros2', 'launch', 'exo_bringup', 'exo.launch.yaml', f'duration:={ns.duration}',
@@ -362,6 +368,8 @@ def run_case(case: str, ns, domain: int, label: str, log_dir: Optional[Path]) ->
         argv.append(f'stats_file:={stats}')
     if record:
         argv += ['record:=true', f'bag:={bag}']
+    if case in VIZ_CASES:
+        argv.append('viz:=true')
     result: dict = {'case': case, 'mode': mode, 'layout': layout, 'record': record,
                     'domain': domain, 'argv': argv,
                     'load_before': [round(v, 2) for v in os.getloadavg()]}
@@ -532,7 +540,7 @@ def summarize(results: List[dict]) -> dict:
                    'tracebacks': sum(r.get('tracebacks', 0) for r in runs),
                    'wall_total_s': _median([r.get('wall_total_s') for r in runs])}
         counters = [r.get('counters') or {} for r in runs]
-        if CASES[case][0] == 'realtime':
+        if ALL_CASES[case][0] == 'realtime':
             for key in ('fresh_command_fraction', 'jitter_p50_us', 'jitter_p99_us',
                         'jitter_mean_us', 'jitter_max_us', 'overruns', 'late_commands',
                         'steps'):
@@ -546,7 +554,7 @@ def summarize(results: List[dict]) -> dict:
             s['verdicts'] = len([v for v in verdicts if v])
         else:
             s['steps_per_s'] = _median([r.get('steps_per_s') for r in runs])
-        if CASES[case][2]:
+        if ALL_CASES[case][2]:
             trs = [r.get('tracking') or {} for r in runs]
             s['max_ankle_error_mm'] = _median([t.get('max_ankle_error_mm') for t in trs])
             s['max_ankle_error_mm_all'] = [t.get('max_ankle_error_mm') for t in trs]
@@ -803,12 +811,12 @@ def main(args=None) -> int:
     if ns.replot:
         return replot(ns)
     cases = [c.strip() for c in ns.cases.split(',') if c.strip()]
-    bad = [c for c in cases if c not in CASES]
+    bad = [c for c in cases if c not in ALL_CASES]
     if bad or not cases:
         print(f'bench_realtime.py: error: --cases: unknown {bad or cases}; known: '
-              f'{", ".join(CASES)}', file=sys.stderr)
+              f'{", ".join(ALL_CASES)}', file=sys.stderr)
         return 2
-    cases = [c for c in CASES if c in cases]  # the baseline first in every round
+    cases = [c for c in ALL_CASES if c in cases]  # the baseline first in every round
     if not (ns.duration > 0 and ns.repeats >= 1 and ns.timeout > 0
             and math.isfinite(ns.switch_at)):
         print('bench_realtime.py: error: --duration and --timeout must be > 0, --repeats >= 1',
