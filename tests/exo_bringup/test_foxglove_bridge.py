@@ -149,7 +149,8 @@ def test_first_prefix_wins_and_ament_prefix_path_is_searched(tmp_path):
 
 GRAPH_TYPES = ['rosgraph_msgs/msg/Clock', 'sensor_msgs/msg/JointState', 'std_msgs/msg/String',
                'std_msgs/msg/Float64MultiArray', 'trajectory_msgs/msg/JointTrajectory',
-               'diagnostic_msgs/msg/DiagnosticArray', 'rcl_interfaces/msg/ParameterEvent']
+               'diagnostic_msgs/msg/DiagnosticArray', 'rcl_interfaces/msg/ParameterEvent',
+               'exo_msgs/msg/ControllerState', 'exo_msgs/msg/GaitMode']
 
 
 def _sample_messages():
@@ -178,7 +179,13 @@ def _sample_messages():
     event = ParameterEvent(stamp=stamp, node='/mfanftsmc_left_knee_fe', changed_parameters=[
         Parameter(name='gain_kp', value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
                                                       double_value=1.625))])
+    from exo_msgs.msg import ControllerState, GaitMode
+    state = ControllerState(joint='left_knee_fe', q_d=0.5, qdot_d=-1.25, tau=12.5, e_hat=1e-300)
+    state.header.stamp = stamp
+    gait_mode = GaitMode(stamp=stamp, mode='transition', switch_time=4.001,
+                         transient_end=5.001)
     return {'rcl_interfaces/msg/ParameterEvent': event,
+            'exo_msgs/msg/ControllerState': state, 'exo_msgs/msg/GaitMode': gait_mode,
             'rosgraph_msgs/msg/Clock': Clock(clock=stamp), 'sensor_msgs/msg/JointState': js,
             'std_msgs/msg/String': String(data='fast'),
             'std_msgs/msg/Float64MultiArray': fma, 'trajectory_msgs/msg/JointTrajectory': traj,
@@ -228,6 +235,8 @@ def test_schema_decodes_rclpy_cdr_with_mcap_ros2_and_rosbags(type_name):
         parsed.update(get_types_from_msg(body, ros2msg_schema.normalize_type(name or type_name)))
     jazzy = get_typestore(Stores.ROS2_JAZZY)
     for name, (consts, fields) in parsed.items():
+        if name.startswith('exo_msgs/'):
+            continue  # the project's own types: not in Jazzy's type store (decoded above)
         assert [f[0] for f in fields] == [f[0] for f in jazzy.fielddefs[name][1]], name
         assert fields == list(jazzy.fielddefs[name][1]), name
 
@@ -523,7 +532,9 @@ def test_bridge_serves_decodable_messages_parameters_and_the_sdk_subprotocol(ros
         assert js['schema'] == schema_text('sensor_msgs/msg/JointState')
         client.subscribe(contract.JOINT_STATES_TOPIC, contract.MODE_TOPIC, contract.CLOCK_TOPIC)
         got = {}
+        deadline = time.monotonic() + WAIT_S
         while len(got) < 3 or len(got[contract.JOINT_STATES_TOPIC]) < 20:
+            assert time.monotonic() < deadline, f'within {WAIT_S} s got only {sorted(got)}'
             topic, log_time, cdr = client.next_message()
             got.setdefault(topic, []).append((log_time, cdr))
         # the advertised schema decodes what the bridge forwards, as rclpy reads it
@@ -539,7 +550,7 @@ def test_bridge_serves_decodable_messages_parameters_and_the_sdk_subprotocol(ros
         assert stamps == sorted(set(stamps)), 'the newest sample each time, never one again'
         mode = client.channels[contract.MODE_TOPIC]
         assert _decode_mcap(mode['schemaName'], mode['schema'],
-                            got[contract.MODE_TOPIC][0][1]).data == 'slow'   # latched
+                            got[contract.MODE_TOPIC][0][1]).mode == 'slow'   # latched
         clock = client.channels[contract.CLOCK_TOPIC]
         assert _decode_mcap(clock['schemaName'], clock['schema'],
                             got[contract.CLOCK_TOPIC][0][1]).clock.sec > 0
@@ -944,7 +955,7 @@ def _talker_main(argv):
     from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray, String
+    from std_msgs.msg import Float64MultiArray
     from exo_description.model import ALL_JOINTS
     from exo_graph import contract
     from exo_graph import qos as graph_qos
@@ -962,12 +973,13 @@ def _talker_main(argv):
     clock = node.create_publisher(Clock, contract.CLOCK_TOPIC, graph_qos.CLOCK_QOS)
     states = node.create_publisher(JointState, contract.JOINT_STATES_TOPIC,
                                    graph_qos.JOINT_STATES_QOS)
-    mode = node.create_publisher(String, contract.MODE_TOPIC, graph_qos.MODE_QOS)
+    from exo_msgs.msg import GaitMode
+    mode = node.create_publisher(GaitMode, contract.MODE_TOPIC, graph_qos.MODE_QOS)
     big = None
     if '--big' in argv:
         big = node.create_publisher(Float64MultiArray, '/test/big', graph_qos.JOINT_STATES_QOS)
         big_cdr = serialize_message(Float64MultiArray(data=[float(i) for i in range(2000)]))
-    mode.publish(String(data='slow'))
+    mode.publish(GaitMode(mode='slow', switch_time=math.nan, transient_end=math.nan))
     # its parameter services answer from a thread; the main loop publishes
     executor = SingleThreadedExecutor()
     executor.add_node(node)
