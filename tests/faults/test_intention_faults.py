@@ -19,6 +19,7 @@ import time
 import pytest
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from exo_msgs.msg import GaitMode
 from std_msgs.msg import String
 
 from graph import launch, Observer
@@ -50,13 +51,13 @@ def _gait_lines(output):
 def test_bad_intentions_are_refused_throttled_and_fast_still_switches(ros_domain_id):
     obs = Observer(ros_domain_id)
     obs.record(contract.CLOCK_TOPIC, Clock, graph_qos.CLOCK_QOS)
-    obs.record(contract.MODE_TOPIC, String, graph_qos.MODE_QOS)
+    obs.record(contract.MODE_TOPIC, GaitMode, graph_qos.MODE_QOS)
     obs.record(contract.JOINT_STATES_TOPIC, JointState, graph_qos.JOINT_STATES_QOS)
     graph = launch('controller:=mfc', 'wait_for:=test_observer')
     publisher = None
 
     def modes():
-        return [m.data for m in obs.get(contract.MODE_TOPIC)]
+        return [m.mode for m in obs.get(contract.MODE_TOPIC)]
 
     def send_until_logged(value, pattern, timeout=60.0):
         """Publish ``value`` until a gait node line matches ``pattern`` (throttle-proof)."""
