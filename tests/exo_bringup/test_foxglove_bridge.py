@@ -28,6 +28,7 @@ import subprocess
 import sys
 import threading
 import time
+from types import SimpleNamespace
 
 import pytest
 
@@ -200,7 +201,19 @@ def _plain(msg):
         return msg[0] if len(msg) == 1 else list(msg)
     if isinstance(msg, (list, tuple)) or type(msg).__name__ in ('array', 'ndarray'):
         return [_plain(v) for v in msg]
-    return msg
+    return _nan_free(msg)
+
+
+def _nan_free(value):
+    """
+    ``value``, with a NaN or infinite float as the string 'nan', 'inf' or '-inf'.
+
+    NaN != NaN would fail equal data, and JSON (the Lichtblick decoder's output) has neither;
+    decode.mjs names them the same way.
+    """
+    if isinstance(value, float) and not math.isfinite(value):
+        return 'nan' if math.isnan(value) else ('inf' if value > 0 else '-inf')
+    return value
 
 
 def _mcap_decoded_plain(obj):
@@ -211,12 +224,18 @@ def _mcap_decoded_plain(obj):
         return list(obj)
     if isinstance(obj, (list, tuple)):
         return [_mcap_decoded_plain(v) for v in obj]
-    return obj
+    if isinstance(obj, SimpleNamespace):
+        return {name: _mcap_decoded_plain(v) for name, v in vars(obj).items()}
+    return _nan_free(obj)
 
 
 def _decode_mcap(type_name, text, data):
-    from mcap_ros2._dynamic import generate_dynamic
-    return generate_dynamic(type_name, text)[type_name](data)
+    """Decode CDR ``data`` with mcap_ros2's public decoder for the ``ros2msg`` schema ``text``."""
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
+    schema = Schema(id=1, data=text.encode() if isinstance(text, str) else text,
+                    encoding='ros2msg', name=type_name)
+    return DecoderFactory().decoder_for('cdr', schema)(data)
 
 
 @pytest.mark.parametrize('type_name', GRAPH_TYPES)

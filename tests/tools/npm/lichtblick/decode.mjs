@@ -7,7 +7,8 @@
 //
 // samples.json: [{"topic", "schemaName", "schema", "cdr": <base64>}, ...]. Prints one JSON line
 // per sample: {"topic", "ok": true, "types": [...], "message": {...}} or {"topic", "ok": false,
-// "stage": "parse" | "read", "error": "..."}. BigInts become strings, typed arrays plain arrays.
+// "stage": "parse" | "read", "error": "..."}. BigInts become strings, typed arrays plain arrays,
+// NaN and the infinities the strings 'nan', 'inf', '-inf'.
 import { readFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 
@@ -17,6 +18,10 @@ const { MessageReader } = require('@lichtblick/rosmsg2-serialization');
 
 function plain(value) {
   if (typeof value === 'bigint') return value.toString();
+  // JSON has no NaN or infinity (JSON.stringify would write null): name them
+  if (typeof value === 'number' && !Number.isFinite(value)) {
+    return Number.isNaN(value) ? 'nan' : (value > 0 ? 'inf' : '-inf');
+  }
   if (ArrayBuffer.isView(value)) return Array.from(value, plain);
   if (Array.isArray(value)) return value.map(plain);
   if (value !== null && typeof value === 'object') {
