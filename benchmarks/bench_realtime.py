@@ -17,6 +17,8 @@ round, in this order):
     ``mode:=realtime stats_file:=...``, composed / separate layout, no recorder.
 ``realtime_record`` / ``realtime_separate_record``
     the same with ``record:=true`` (the recorder shares the 2 cores with the graph).
+``realtime_viz`` (not in the default set)
+    ``realtime`` with ``viz:=true``: the live bridge runs, no client connected.
 
 Per run, also the CPU seconds per wall second of every process of the launch (1.0 = one core
 busy), read from ``/proc/<pid>/stat`` from 1 s after the simulator's schedule starts to 2 s
@@ -530,7 +532,7 @@ def progress_line(r: dict) -> str:
 def summarize(results: List[dict]) -> dict:
     """Medians per case."""
     summary: Dict[str, dict] = {}
-    for case in CASES:
+    for case in ALL_CASES:
         runs = [r for r in results if r['case'] == case]
         if not runs:
             continue
@@ -569,7 +571,7 @@ def summarize(results: List[dict]) -> dict:
             s['lost_messages'] = [rec.get('lost') for rec in recs]
             s['lost_median'] = _median(s['lost_messages'])
             s['missing_vs_steps'] = [sum((r.get('missing_at_start') or {}).values())
-                                     if CASES[case][0] == 'lockstep' else None for r in runs]
+                                     if ALL_CASES[case][0] == 'lockstep' else None for r in runs]
             s['recorded_messages'] = [rec.get('messages') for rec in recs]
             if case != BASELINE:
                 rats = [r.get('ratio_to_lockstep') or {} for r in runs]
@@ -613,8 +615,8 @@ def markdown_table(summary: dict, ns, uptimes: Dict[str, str]) -> str:
            '(per run) | hangs |',
            '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
     for case, s in summary.items():
-        rt = CASES[case][0] == 'realtime'
-        rec = CASES[case][2]
+        rt = ALL_CASES[case][0] == 'realtime'
+        rec = ALL_CASES[case][2]
         ratio = bag_ratio = '–'
         if rec and case != BASELINE:
             ratio = (f'{_fmt(s.get("ratio_max_ankle_error"), ".2f")} '
@@ -660,8 +662,8 @@ def markdown_table(summary: dict, ns, uptimes: Dict[str, str]) -> str:
             'lockstep: per-step msgs missing from the bag |',
             '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
     for case, s in summary.items():
-        rt = CASES[case][0] == 'realtime'
-        rec = CASES[case][2]
+        rt = ALL_CASES[case][0] == 'realtime'
+        rec = ALL_CASES[case][2]
         cells = [f'`{case}`', ', '.join(str(c) for c in s['sim_exit_codes']),
                  _list(s.get('late_commands_all', []), '.0f') if rt else '–',
                  _list(s.get('jitter_max_us_all', []), '.0f') if rt else '–',
@@ -768,8 +770,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--switch-at', type=float, default=4.0,
                    help='scripted switch, sim s (default 4)')
     p.add_argument('--cases', default=','.join(CASES),
-                   help=f'comma-separated subset of {", ".join(CASES)} (default: all; the '
-                        'ratios need lockstep_record)')
+                   help=f'comma-separated subset of {", ".join(ALL_CASES)} (default: '
+                        f'{", ".join(CASES)}; the ratios need lockstep_record)')
     p.add_argument('--timeout', type=float, default=240.0,
                    help='wall s after which a run counts as a hang (default 240)')
     p.add_argument('--json', default=None, help='write every run and the summary here')
@@ -846,7 +848,7 @@ def main(args=None) -> int:
                 r['round'] = rep + 1
                 if case == BASELINE:
                     baseline = r
-                elif CASES[case][2]:
+                elif ALL_CASES[case][2]:
                     add_ratios(r, baseline)
                 results.append(r)
                 print(f'[{rep + 1}/{ns.repeats}] {case:<25} domain {domain}, load '

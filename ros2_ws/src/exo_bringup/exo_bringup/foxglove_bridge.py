@@ -18,11 +18,14 @@ The live bridge: the graph's topics over the Foxglove WebSocket protocol (foxglo
   to its channel (``Channel.has_sinks``), on a node that no executor spins, with a reader of
   depth 1 (best effort and volatile for the per-step 1 kHz topics, so the graph's writers wait
   for no acknowledgement of ours; reliable and transient-local, like their writers, for the
-  latched ones). A timer at ``rate_hz`` takes the newest sample of each subscribed topic and
-  logs it: at most ``rate_hz`` messages a second per topic, decimated before anything reaches
-  Python (DDS keeps only the newest sample between two takes), so the bridge's work does not
-  grow with the input rate. A slow client cannot block anything: ``Channel.log`` only queues
-  (the SDK keeps at most 1024 messages per client and drops the oldest).
+  latched ones). A timer at ``rate_hz`` (every :data:`IDLE_POLL_S` while no client subscribes
+  to anything) takes the newest sample of each subscribed topic and logs it: at most
+  ``rate_hz`` messages a second per topic, decimated before anything reaches Python (DDS keeps
+  only the newest sample between two takes), so the bridge's Python work does not grow with the
+  input rate. DDS's delivery of every sample to the bridge's reader does (about 2.5 % of a core
+  per subscribed 1 kHz topic here: benchmarks/bench_bridge.py). A slow client cannot block
+  anything: ``Channel.log`` only queues (the SDK keeps at most 1024 messages per client and
+  drops the oldest).
 * **Parameters** (the protocol's parameter capability): a client's get is answered from the
   ``rcl_interfaces`` parameter services of the graph's nodes (``list_parameters``,
   ``get_parameter_types``, ``get_parameters``), named ``/<node>.<parameter>`` as ROS's
@@ -85,6 +88,10 @@ DEFAULT_RATE_HZ = 100.0
 #: The graph steps at 1 kHz: a faster poll would forward nothing more.
 MAX_RATE_HZ = 1000.0
 DEFAULT_DISCOVERY_S = 5.0
+#: The poll timer's period while no client subscribes to anything (s): how soon a first
+#: subscription is taken up. At ``rate_hz`` (100 Hz) an idle bridge's wake-ups alone slowed a
+#: lockstep run on 2 cores by 7-9 % (benchmarks/bench_bridge.py).
+IDLE_POLL_S = 0.25
 #: How often the discovery wait looks at the graph (s).
 DISCOVERY_PERIOD_S = 0.1
 #: Wall seconds a client's parameter get may take in all (the SDK holds that client's stream).
@@ -660,8 +667,9 @@ class FoxgloveBridge(Node):
         for line in self._exposure(self.server.port):
             self.get_logger().warning(line)
         self.parameters.prepare()
-        period = 1.0 / self.rate_hz
-        self._poll_timer = self.create_timer(period, self._poll)
+        #: whether a client subscribes to any channel (the poll timer then runs at rate_hz)
+        self._serving = False
+        self._poll_timer = self.create_timer(IDLE_POLL_S, self._poll)
         self.get_logger().info(
             f'serving {len(self.topics)} topics on ws://{self._url_host()}:{self.server.port} '
             f'(foxglove.sdk.v1); at most {self.rate_hz:g} messages/s per topic; parameters: '
@@ -687,12 +695,14 @@ class FoxgloveBridge(Node):
     # -- the hot path: one take per subscribed topic per period ------------------------------
 
     def _poll(self) -> None:
+        served = False
         for topic in self.topics:
             if not topic.channel.has_sinks():
                 if topic.sub is not None:
                     self._topics_node.destroy_subscription(topic.sub)
                     topic.sub = None
                 continue
+            served = True
             sub = topic.sub
             if sub is None:
                 topic.sub = self._topics_node.create_subscription(
@@ -709,6 +719,11 @@ class FoxgloveBridge(Node):
                 stamp = info.get('source_timestamp') or time.time_ns()
                 topic.channel.log(data, log_time=stamp)
                 topic.forwarded += 1
+        if served != self._serving:
+            # at rate_hz while a client subscribes to something, else at IDLE_POLL_S
+            self._serving = served
+            self._poll_timer.timer_period_ns = int(
+                (1e9 / self.rate_hz) if served else IDLE_POLL_S * 1e9)
 
     # -- shutdown ------------------------------------------------------------------------------
 
