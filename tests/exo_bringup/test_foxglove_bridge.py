@@ -304,6 +304,16 @@ def stop_ok(proc, timeout=30.0):
     return code
 
 
+def stop_all_ok(*procs):
+    """:func:`stop_ok` each of ``procs`` in turn; whatever happens, none is left running."""
+    try:
+        for proc in procs:
+            stop_ok(proc)
+    finally:
+        for proc in procs:
+            proc.kill_group()
+
+
 class RawCounter:
     """
     Every sample of a topic, by its writer's sequence number (reliable, transient local, keep all).
@@ -458,12 +468,7 @@ def test_bridge_serves_decodable_messages_parameters_and_the_sdk_subprotocol(ros
             c.close()
         for proc in (bridge, talker):
             proc.send_signal(signal.SIGINT)
-    try:
-        stop_ok(bridge)
-        stop_ok(talker)
-    finally:
-        bridge.kill_group()
-        talker.kill_group()
+    stop_all_ok(bridge, talker)
     assert re.search(r'forwarded \d+ messages \(.*/joint_states \d+', bridge.output)
 
 
@@ -497,12 +502,7 @@ def test_decimated_rate_over_a_window_of_the_publishers_time(ros_domain_id, rate
     finally:
         bridge.send_signal(signal.SIGINT)
         talker.send_signal(signal.SIGINT)
-    try:
-        stop_ok(bridge)
-        stop_ok(talker)
-    finally:
-        bridge.kill_group()
-        talker.kill_group()
+    stop_all_ok(bridge, talker)
     published = int(re.search(r'published (\d+) /joint_states', talker.output).group(1))
     assert published > 1000, talker.output
 
@@ -566,10 +566,7 @@ def test_client_publish_is_refused_unless_enabled(ros_domain_id, enabled):
     finally:
         bridge.send_signal(signal.SIGINT)
         obs.close()
-    try:
-        stop_ok(bridge)
-    finally:
-        bridge.kill_group()
+    stop_all_ok(bridge)
 
 
 @integration
@@ -681,10 +678,7 @@ def test_lichtblick_parses_every_advertised_schema_and_decodes_a_message(ros_dom
         client.close()
     finally:
         bridge.send_signal(signal.SIGINT)
-    try:
-        stop_ok(bridge)
-    finally:
-        bridge.kill_group()
+    stop_all_ok(bridge)
     messages = _sample_messages()
     assert {ch['schemaName'] for ch in channels} <= set(messages), 'add a sample of the new type'
     samples = [{'topic': ch['topic'], 'schemaName': ch['schemaName'], 'schema': ch['schema'],
@@ -754,10 +748,7 @@ def test_real_graph_every_topic_decodes_and_the_run_keeps_its_steps(ros_domain_i
         bridge.send_signal(signal.SIGINT)
         graph.kill_group()
         obs.close()
-    try:
-        stop_ok(bridge)
-    finally:
-        bridge.kill_group()
+    stop_all_ok(bridge)
     assert code == 0, graph.output[-3000:]
     graph.assert_no_traceback()
     assert 'run complete: 3000 steps' in graph.output
