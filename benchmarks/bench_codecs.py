@@ -6,7 +6,9 @@ Run from the repository root after ``. env.sh``::
     python benchmarks/bench_codecs.py [--repeats 7] [--seconds 0.2] [--json F]
 
 Per message of one lockstep step (``/clock``, ``/joint_states`` with the 12 joints, one
-``/<joint>/effort_command`` and one ``/<joint>/controller_state`` of the 10 actuated joints):
+``/<joint>/effort_command`` and one ``/<joint>/controller_state`` of the 10 actuated joints, and
+``/wearer/torque`` of a scenario with a wearer: 6 joints, efforts only,
+:class:`exo_graph.codecs.JointEffortCodec`):
 
 * ``encode/codecs``: the precompiled codec (:class:`exo_graph.codecs.JointStateCodec`
   ``.encode`` etc.), from the stamp and the values to the wire bytes;
@@ -90,6 +92,11 @@ def cases():
     cs_bytes = cs.encode(stamp, record)
     clock_bytes = codecs.encode_clock(stamp)
     clock = clock_msg(stamp)
+    wearer = ('left_hip_fe', 'left_knee_fe', 'left_ankle_fe', 'right_hip_fe', 'right_knee_fe',
+              'right_ankle_fe')
+    wt = codecs.JointEffortCodec(wearer)
+    wt_tau = tau[:len(wearer)]
+    wt_bytes = wt.encode(stamp, wt_tau)
 
     checks = {
         'joint_state': js_bytes == wire(js_msg)
@@ -100,6 +107,7 @@ def cases():
         and cs.encode_stamped(ec_bytes, record) == cs_bytes
         and tuple(codecs.decode_controller_state(cs_bytes).values) == record,
         'clock': clock_bytes == wire(clock) and codecs.decode_clock(clock_bytes) == stamp,
+        'wearer_torque': wt_bytes == wire(joint_state_msg(stamp, wearer, (), (), wt_tau)),
     }
     return checks, {
         'joint_state': {
@@ -125,6 +133,13 @@ def cases():
             'serialize/rclpy': lambda: serialize_message(cs_msg),
             'decode/codecs': lambda: codecs.decode_controller_state(cs_bytes),
             'decode/rclpy': lambda: deserialize_message(cs_bytes, ControllerState),
+        },
+        'wearer_torque': {
+            'encode/codecs': lambda: wt.encode(stamp, wt_tau),
+            'encode/rclpy': lambda: serialize_message(joint_state_msg(stamp, wearer, (), (),
+                                                                      wt_tau)),
+            'decode/codecs_full': lambda: codecs.decode_joint_state(wt_bytes),
+            'decode/rclpy': lambda: deserialize_message(wt_bytes, JointState),
         },
         'clock': {
             'encode/codecs': lambda: codecs.encode_clock(stamp),

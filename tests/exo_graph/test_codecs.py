@@ -20,8 +20,9 @@ from exo_graph import codecs
 from exo_graph.codecs import (ControllerStateCodec, decode_clock, decode_controller_state,
                               decode_effort_command, decode_float64_multi_array,
                               decode_joint_state, EffortCommandCodec, encode_clock,
-                              decode_joint_trajectory, Float64MultiArrayCodec, JointStateCodec,
-                              JointStateDecoder, JointStateView, JointTrajectoryCodec)
+                              decode_joint_trajectory, Float64MultiArrayCodec, JointEffortCodec,
+                              JointStateCodec, JointStateDecoder, JointStateView,
+                              JointTrajectoryCodec)
 
 rclpy = pytest.importorskip('rclpy')
 from builtin_interfaces.msg import Time  # noqa: E402
@@ -692,6 +693,47 @@ def test_decoders_reject_what_is_not_bytes():
 
 # ------------------------------------------------------------------------------------------
 # encoder errors
+
+
+# ------------------------------------------------------------------------------------------
+# JointState of efforts only (/wearer/torque)
+
+
+@pytest.mark.parametrize('frame_id', [JOINT_STATES_FRAME, '', 'ab', 'abcd', 'world_frame'])
+@pytest.mark.parametrize('names', sorted(NAME_SETS))
+def test_joint_effort_encode_is_the_wire_bytes(names, frame_id):
+    names = NAME_SETS[names]
+    codec = JointEffortCodec(names, frame_id=frame_id)
+    for stamp, _, _, tau in samples(hash((len(names), frame_id, 'effort')) & 0xffff, 100,
+                                    len(names)):
+        assert codec.encode(stamp, tau) == wire(joint_state(stamp, names, (), (), tau, frame_id))
+
+
+def test_joint_effort_encode_deserializes_in_rclpy_with_empty_position_and_velocity():
+    names = ('left_hip_fe', 'left_knee_fe', 'left_ankle_fe')
+    codec = JointEffortCodec(names)
+    assert codec.frame_id == JOINT_STATES_FRAME
+    for stamp, _, _, tau in samples(11, 40, 3):
+        msg = deserialize_message(codec.encode(stamp, tau), JointState)
+        assert_msg_fields(msg, stamp, JOINT_STATES_FRAME, names, [], [], tau)
+    for stamp in EDGE_STAMPS:
+        assert decode_joint_state(codec.encode(stamp, [1.0, 2.0, 3.0])).stamp_ns == stamp
+    q = np.array([0.5, -1.0, 2.0])
+    assert codec.encode(7, q) == codec.encode(7, tuple(q)) == codec.encode(np.int64(7), [0.5, -1, 2])
+
+
+def test_joint_effort_encode_bad_input():
+    codec = JointEffortCodec(['a', 'b'])
+    with pytest.raises(ValueError, match='effort has 1 values, expected 2'):
+        codec.encode(1, [1.0])
+    with pytest.raises(ValueError, match=r'effort\[1\] = None is not a float'):
+        codec.encode(1, [1.0, None])
+    for stamp in (STAMP_MAX + 1, STAMP_MIN - 1, math.nan):
+        with pytest.raises(ValueError, match='stamp'):
+            codec.encode(stamp, [1.0, 2.0])
+    with pytest.raises(ValueError, match='NUL'):
+        JointEffortCodec(['a\x00b'])
+    assert repr(codec) == "JointEffortCodec(['a', 'b'], frame_id='pelvis')"
 
 
 def test_joint_state_encode_wrong_lengths():

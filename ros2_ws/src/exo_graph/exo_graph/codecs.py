@@ -18,7 +18,8 @@ seen the names before is one ``struct.unpack_from``.
 
 * ``sensor_msgs/msg/JointState``: :class:`JointStateCodec` (fixed names),
   :func:`decode_joint_state` (any JointState) and :class:`JointStateDecoder` (the same, with
-  the names section cached).
+  the names section cached); :class:`JointEffortCodec` (fixed names, efforts only: the
+  wearer's torques).
 * The effort command (a JointState with one name and one effort): :class:`EffortCommandCodec`,
   :func:`decode_effort_command`.
 * ``exo_msgs/msg/ControllerState`` (controller_state): :class:`ControllerStateCodec` (fixed
@@ -48,7 +49,7 @@ import struct
 from typing import Dict, NamedTuple, Sequence, Tuple
 
 __all__ = [
-    'CDR_LE_HEADER', 'JointStateView', 'JointStateCodec', 'JointStateDecoder',
+    'CDR_LE_HEADER', 'JointStateView', 'JointStateCodec', 'JointEffortCodec', 'JointStateDecoder',
     'decode_joint_state', 'EffortCommandCodec', 'decode_effort_command',
     'MultiArrayDimensionView', 'Float64MultiArrayView', 'Float64MultiArrayCodec',
     'decode_float64_multi_array', 'CONTROLLER_STATE_VALUES', 'ControllerStateView',
@@ -467,6 +468,78 @@ class JointStateCodec:
 
     def __repr__(self) -> str:
         return f'JointStateCodec({list(self.names)!r}, frame_id={self.frame_id!r})'
+
+
+class JointEffortCodec:
+    """
+    Encoder of a ``sensor_msgs/msg/JointState`` that carries efforts only.
+
+    ``position`` and ``velocity`` are empty (what ``/wearer/torque`` carries: the wearer's
+    torque on each of its joints). Laid out once like :class:`JointStateCodec`; :meth:`encode`
+    is one precompiled ``struct.pack``. The result equals the wire bytes of
+    ``exo_sim.messages.joint_state_msg(stamp_ns, names, (), (), effort)``.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The joint names, in the order of the values.
+    frame_id : str
+        ``header.frame_id``.
+
+    """
+
+    __slots__ = ('names', 'frame_id', '_pack', '_prefix')
+
+    def __init__(self, names: Sequence[str], frame_id: str = 'pelvis'):
+        self.names = tuple(names)
+        self.frame_id = frame_id
+        layout = _Layout()
+        layout.slot('iI', 8, 4)
+        layout.string(frame_id, 'JointEffortCodec frame_id')
+        layout.u32(len(self.names))
+        for i, name in enumerate(self.names):
+            layout.string(name, f'JointEffortCodec names[{i}]')
+        layout.u32(0)  # position: empty
+        layout.u32(0)  # velocity: empty
+        layout.doubles(len(self.names))
+        self._pack = layout.finish().pack
+        header, self._prefix = layout.runs
+        assert header == CDR_LE_HEADER
+
+    def encode(self, stamp_ns: int, effort: Sequence[float]) -> bytes:
+        """
+        Serialize one efforts-only JointState.
+
+        Parameters
+        ----------
+        stamp_ns : int
+            ``header.stamp`` in integer nanoseconds.
+        effort : sequence of float
+            One value per name.
+
+        Returns
+        -------
+        bytes
+            The message as a subscriber in another process receives it.
+
+        Raises
+        ------
+        ValueError
+            A stamp outside the int32 seconds, a wrong number of values, a value not a float.
+
+        """
+        sec, nanosec = divmod(stamp_ns, _NS)
+        try:
+            return self._pack(CDR_LE_HEADER, sec, nanosec, self._prefix, *effort)
+        except struct.error:
+            pass
+        # Slow path: a stamp that is not an int, or a message for the ValueError.
+        sec, nanosec = _split_stamp(stamp_ns, 'JointEffortCodec')
+        _check_doubles('JointEffortCodec', 'effort', effort, len(self.names))
+        return self._pack(CDR_LE_HEADER, sec, nanosec, self._prefix, *effort)
+
+    def __repr__(self) -> str:
+        return f'JointEffortCodec({list(self.names)!r}, frame_id={self.frame_id!r})'
 
 
 class JointStateDecoder:

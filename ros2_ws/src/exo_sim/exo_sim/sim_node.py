@@ -82,12 +82,13 @@ from exo_gait.messages import raw_to_chunk
 from exo_graph import contract
 from exo_graph import qos as graph_qos
 from exo_graph import realtime
-from exo_graph.codecs import decode_effort_command, encode_clock, JointStateCodec
+from exo_graph.codecs import (decode_effort_command, encode_clock, JointEffortCodec,
+                              JointStateCodec)
 from exo_graph.contract import STEP_NS, STEPPING_MODES as MODES
 from exo_graph.runtime import (all_acknowledged, declare_realtime, declare_scenario,
                                log_outcome, missing_controllers, ProcessExit, run_nodes)
 from exo_graph.throttle import shorten, Throttle
-from exo_sim.messages import joint_state_msg, JOINT_STATES_FRAME, time_msg
+from exo_sim.messages import JOINT_STATES_FRAME, time_msg
 from exo_sim.noise import MeasurementNoise
 from exo_sim.ownership import OwnershipCheck
 from exo_sim.stepping import (BudgetFigures, CpuBudget, LockstepStepper, Offer,
@@ -449,6 +450,7 @@ class SimNode(Node):
         self.plant = self.rig.plant
         if self.rig.wearer is not None:
             self._wearer_index = [ALL_JOINTS.index(j) for j in self.rig.wearer.joints]
+            self._wearer_codec = JointEffortCodec(self.rig.wearer.joints, JOINT_STATES_FRAME)
         self.started = True
         self._ownership_check.start(time.monotonic())
         self.get_logger().info('discovery complete: simulation starts')
@@ -494,9 +496,8 @@ class SimNode(Node):
         self.plant.prepare()
         if self.wearer_pub is not None:
             torque = self.plant.wearer_torque
-            self.wearer_pub.publish(joint_state_msg(
-                obs.stamp_ns, self.rig.wearer.joints, (), (),
-                [torque[i] for i in self._wearer_index]))
+            self.wearer_pub.publish(self._wearer_codec.encode(
+                obs.stamp_ns, [torque[i] for i in self._wearer_index]))
 
     def warn(self, cause: str, text: str) -> None:
         """Log a per-message warning, at most once per second per ``cause``."""
