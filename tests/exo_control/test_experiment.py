@@ -210,6 +210,22 @@ def test_scenario_chooses_gait_drives_and_gains(tmp_path):
     assert json.loads((tmp_path / 'p' / 'metrics.json').read_text())['scenario'] == 'paper'
 
 
+def test_gain_overrides_are_keyed_by_joint_and_a_flat_mapping_is_refused():
+    run = experiment.Experiment(controller='mfc', duration=0.01,
+                                gain_overrides={'left_knee_fe': {'Kp': 0.5}})
+    with run:
+        assert run.controllers['left_knee_fe'].gains.Kp == 0.5
+        assert run.controllers['right_knee_fe'].gains.Kp != 0.5
+    with pytest.raises(experiment.ExperimentError,
+                       match=r'gain_overrides: keys must be joints .*got Kp \(overrides are '
+                             r'keyed by joint'):
+        experiment.Experiment(controller='mfc', duration=0.01, gain_overrides={'Kp': 0.5})
+    with pytest.raises(experiment.ExperimentError,
+                       match='gain_overrides: the value of left_knee_fe must be a mapping'):
+        experiment.Experiment(controller='mfc', duration=0.01,
+                              gain_overrides={'left_knee_fe': 0.5})
+
+
 def test_executable_usage_error_is_one_line(tmp_path):
     proc = subprocess.run([EXE, '--controller', 'nope', '--out', str(tmp_path)],
                           capture_output=True, text=True, timeout=60)

@@ -23,7 +23,7 @@ import os
 from pathlib import Path
 import sys
 import time
-from typing import Callable, Dict, Optional
+from typing import Callable, Dict, Mapping, Optional
 
 import numpy as np
 
@@ -57,9 +57,24 @@ def build_gait(switch_at: Optional[float], *, gait_config=None, blend: Optional[
 
 def build_controllers(controller: str, *, gains_path=None, joints=ACTUATED_JOINTS,
                       dt: float = STEP_NS / 1e9, overrides=None):
-    """One controller per joint, from the gains YAML (default: Table 3, controllers.yaml)."""
+    """
+    One controller per joint, from the gains YAML (default: Table 3, controllers.yaml).
+
+    ``overrides`` maps a joint of ``joints`` to its gain overrides (a mapping of YAML keys to
+    values, :func:`exo_control.gains.gains_for`); any other key is a ``ValueError`` (a flat
+    mapping of gains, keyed by gain instead of by joint, would otherwise be ignored).
+    """
     from exo_control.gains import gains_for, load_gains
     from exo_control.laws import make_controller
+    if overrides:
+        stray = sorted(str(k) for k in overrides if k not in joints)
+        if stray:
+            raise ValueError(f'gain_overrides: keys must be joints ({", ".join(joints)}); got '
+                             f'{", ".join(stray)} (overrides are keyed by joint, then by gain)')
+        bad = sorted(str(k) for k, v in overrides.items() if not isinstance(v, Mapping))
+        if bad:
+            raise ValueError(f'gain_overrides: the value of {", ".join(bad)} must be a mapping '
+                             'of gain names to values')
     table = load_gains(gains_path)
     return {j: make_controller(controller, gains_for(controller, j, table,
                                                      (overrides or {}).get(j)), dt=dt)
@@ -88,6 +103,9 @@ class Experiment:
         Alternative YAML files (defaults: the scenario's).
     blend : str, optional
         Transient blend (``printed`` or ``smooth``); default from the gait YAML.
+    gain_overrides : mapping, optional
+        Joint -> {gain YAML key: value}, applied over the gains file (what the tuner passes);
+        a key that is not an actuated joint is an :class:`ExperimentError`.
     device_config, wearer_config : path or mapping, optional
         The emulated device and the wearer (defaults: the scenario's, if it has them;
         :func:`exo_sim.rig.build_rig`).
