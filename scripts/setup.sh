@@ -68,8 +68,17 @@ if [ -n "$tests" ] && [ "$(cat "$venv/.exo-test-stamp" 2>/dev/null)" != "$(sha25
 fi
 
 # The live bridge's schema test decodes with Lichtblick's npm decoders (pinned in
-# tests/tools/npm/lichtblick/package-lock.json): the tests' set-up only; skipped without npm.
-if [ -n "$tests" ] && command -v npm >/dev/null 2>&1 && [ ! -d tests/tools/npm/lichtblick/node_modules ]; then
+# tests/tools/npm/lichtblick/package-lock.json): the tests' set-up only. Without Node.js and npm,
+# Debian's are installed (apt-get, as for Chromium below).
+if [ -n "$tests" ] && ! { command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1; }; then
+  command -v apt-get >/dev/null 2>&1 || {
+    echo "setup: node or npm is missing and there is no apt-get: install Node.js (>= 18) and npm" >&2; exit 1; }
+  log "installing Debian's nodejs and npm (apt-get, log: $venv/apt-node.log)"
+  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+      --no-install-recommends nodejs npm; } > "$venv/apt-node.log" 2>&1 || {
+    echo "setup: apt-get install nodejs npm failed (needs root; see $venv/apt-node.log)" >&2; exit 1; }
+fi
+if [ -n "$tests" ] && [ ! -d tests/tools/npm/lichtblick/node_modules ]; then
   log "installing Lichtblick's message decoders (npm ci)"
   npm ci --prefix tests/tools/npm/lichtblick --no-audit --no-fund > "$venv/npm-install.log" 2>&1 || {
     echo "setup: npm ci in tests/tools/npm/lichtblick failed (see $venv/npm-install.log)" >&2; exit 1; }
