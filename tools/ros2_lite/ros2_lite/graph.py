@@ -213,14 +213,16 @@ def split_node_name(full_name: str):
     return namespace or '/', name
 
 
+def full_node_name(name: str, namespace: str) -> str:
+    """``/ns/name`` from a node's name and namespace."""
+    return ('' if namespace == '/' else namespace.rstrip('/')) + '/' + name
+
+
 def node_full_names(node, include_hidden=True) -> list:
     """Fully qualified names of the nodes in the graph now (with repeats, unsorted)."""
-    names = []
-    for name, namespace in node.get_node_names_and_namespaces():
-        if not include_hidden and is_hidden_name(name):
-            continue
-        names.append(('' if namespace == '/' else namespace.rstrip('/')) + '/' + name)
-    return names
+    return [full_node_name(name, namespace)
+            for name, namespace in node.get_node_names_and_namespaces()
+            if include_hidden or not is_hidden_name(name)]
 
 
 def wait_for_node(node, full_name: str, timeout: float) -> int:

@@ -73,7 +73,7 @@ from exo_bringup import ros2msg_schema
 from exo_description.model import ACTUATED_JOINTS
 from exo_graph import contract
 from exo_graph import qos as graph_qos
-from exo_graph.runtime import ProcessExit, run_entry, run_nodes
+from exo_graph.runtime import full_node_name, ProcessExit, run_entry, run_nodes
 from exo_graph.throttle import shorten, Throttle
 
 NODE_NAME = 'foxglove_bridge'
@@ -302,7 +302,7 @@ class ParameterBridge:
         """Return the fully qualified names of the nodes that serve their parameters."""
         out = []
         for name, ns in self.node.get_node_names_and_namespaces():
-            fqn = ns.rstrip('/') + '/' + name
+            fqn = full_node_name(ns, name)
             services = {s for s, _ in self.node.get_service_names_and_types_by_node(name, ns)}
             if all(f'{fqn}/{s}' in services for s in SERVICES):
                 out.append(fqn)
@@ -708,12 +708,9 @@ class FoxgloveBridge(Node):
                 topic.sub = self._topics_node.create_subscription(
                     topic.msg_class, topic.name, _never, topic.qos, raw=True)
                 continue
-            newest = None
+            # every reader has depth 1: one take gives the newest sample (or None)
             with sub.handle:
-                item = sub.handle.take_message(sub.msg_type, True)
-                while item is not None:
-                    newest = item
-                    item = sub.handle.take_message(sub.msg_type, True)
+                newest = sub.handle.take_message(sub.msg_type, True)
             if newest is not None:
                 data, info = newest
                 stamp = info.get('source_timestamp') or time.time_ns()

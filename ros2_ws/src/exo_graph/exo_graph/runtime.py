@@ -421,6 +421,11 @@ def check_exposure(node) -> None:
         raise DdsProfileError(error)
 
 
+def full_node_name(namespace: str, name: str) -> str:
+    """Return a node's full name, ``/ns/name`` (``/name`` in the root namespace)."""
+    return (namespace.rstrip('/') + '/' + name) if namespace else '/' + name
+
+
 def all_acknowledged(publishers, timeout_s: float) -> bool:
     """
     Whether every reliable reader has acknowledged all that ``publishers`` sent.

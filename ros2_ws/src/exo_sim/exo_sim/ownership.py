@@ -12,13 +12,10 @@ unnamed for ``identify_timeout`` (a non-ROS DDS writer never gets a name).
 import math
 from typing import Dict, Iterable, Mapping, Optional, Tuple
 
+from exo_graph.runtime import full_node_name
+
 #: How the ROS graph names an endpoint whose node is not known (yet).
 UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
-
-
-def full_node_name(namespace: str, name: str) -> str:
-    """Return a node's full name, ``/ns/name`` (``/name`` in the root namespace)."""
-    return (namespace.rstrip('/') + '/' + name) if namespace else '/' + name
 
 
 class OwnershipCheck:

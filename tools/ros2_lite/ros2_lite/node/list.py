@@ -2,14 +2,10 @@
 
 from ros2_lite.graph import add_spin_time_argument
 from ros2_lite.graph import cli_node
+from ros2_lite.graph import full_node_name
 from ros2_lite.graph import is_hidden_name
 from ros2_lite.graph import spin_for
 from ros2_lite.verb import VerbExtension
-
-
-def full_node_name(name: str, namespace: str) -> str:
-    """``/ns/name`` from a node's name and namespace."""
-    return ('' if namespace == '/' else namespace.rstrip('/')) + '/' + name
 
 
 def format_node_list(names_and_namespaces, *, include_hidden=False, count=False) -> list:
