@@ -404,17 +404,6 @@ def _take_last(sub):
             last = got[0]
 
 
-def records_from_bag(bag: os.PathLike) -> Dict[str, 'object']:
-    """
-    Every joint's controller-state rows from a run's bag, on the run's common time axis.
-
-    Read with the report's reader (:func:`exo_bringup.report.read_run`): the rows the graph's
-    controllers published, as the observer would have collected them.
-    """
-    from exo_bringup.report import read_run
-    return read_run(os.fspath(bag), 'main_job', quiet=True).records
-
-
 def switch_time_from_log(log_path: os.PathLike) -> Optional[float]:
     """Return the gait node's logged switch time Ts (sim s), or None if the log has none."""
     switch = None

@@ -28,7 +28,6 @@ from __future__ import annotations
 import concurrent.futures
 import copy
 from dataclasses import dataclass, field
-import hashlib
 import math
 import multiprocessing
 import os
@@ -39,6 +38,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import yaml
 
+from exo_bringup.study.plan import _sha256
 from exo_bringup.study.render import _f2, _g3, _mm, _row
 
 __all__ = ['SCENARIO', 'BASELINE', 'DEFAULT_LAWS', 'SWEEPS', 'Sweep', 'SweepPoint', 'SweepError',
@@ -58,7 +58,6 @@ DEFAULT_DURATION, DEFAULT_SWITCH_AT = 8.0, 4.0
 START_METHOD = 'spawn'
 #: Sim seconds between two checks of the plant's state for non-finite values.
 CHECK_EVERY_S = 0.1
-_LAW_NAMES = {'mfc': 'MFC', 'nftsmc': 'NFTSMC', 'mfanftsmc': 'MFANFTSMC', 'tde2': 'TDE2'}
 
 
 class SweepError(ValueError):
@@ -374,15 +373,19 @@ def _summarise(metrics: Mapping) -> Dict[str, Any]:
     }
 
 
+#: A point's numbers before (or without) a finished run.
+_FAILED: Mapping[str, Any] = MappingProxyType({
+    'status': 'fail', 'reason': '', 'max_ankle_error_m': None, 'feet_max_abs_m': None,
+    'limit_slow_s': None, 'limit_s': None, 'tde_error_rms_Nm': None, 'tde_error_max_Nm': None})
+
+
 def _execute(point: SweepPoint, gains_path: Path, duration: float,
              switch_at: Optional[float]) -> Dict[str, Any]:
     """Run one point (no argument checks): its numbers or status fail with the reason."""
     import numpy as np
     from exo_control.experiment import compute_metrics, Experiment
     t0 = time.perf_counter()
-    out: Dict[str, Any] = {'status': 'fail', 'reason': '', 'max_ankle_error_m': None,
-                           'feet_max_abs_m': None, 'limit_slow_s': None, 'limit_s': None,
-                           'tde_error_rms_Nm': None, 'tde_error_max_Nm': None}
+    out: Dict[str, Any] = dict(_FAILED)
     try:
         exp = Experiment(controller=point.law, scenario=SCENARIO, duration=duration,
                          switch_at=switch_at, gains_path=gains_path,
@@ -457,10 +460,6 @@ def run_point(point: SweepPoint, *, gains: Optional[Mapping[str, PathLike]] = No
 def _entry(point: SweepPoint, numbers: Mapping[str, Any]) -> Dict[str, Any]:
     return {'sweep': point.sweep, 'value': point.value, 'law': point.law,
             'nominal': point.nominal, **numbers}
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def gains_sha256(laws: Sequence[str], gains: Optional[Mapping[str, PathLike]] = None
@@ -557,11 +556,8 @@ def run_sweep(points: Sequence[SweepPoint], *, gains: Optional[Mapping[str, Path
                     try:
                         numbers = fut.result()
                     except Exception as exc:  # noqa: B902 - e.g. a worker process died
-                        numbers = {'status': 'fail', 'reason': ' '.join(
-                            f'worker: {type(exc).__name__}: {exc}'.split()),
-                            'max_ankle_error_m': None, 'feet_max_abs_m': None,
-                            'limit_slow_s': None, 'limit_s': None, 'tde_error_rms_Nm': None,
-                            'tde_error_max_Nm': None, 'wall_s': None}
+                        numbers = dict(_FAILED, reason=' '.join(
+                            f'worker: {type(exc).__name__}: {exc}'.split()), wall_s=None)
                     finished(futures[fut], numbers)
             except BaseException:
                 pool.shutdown(wait=True, cancel_futures=True)
@@ -653,7 +649,7 @@ def ratios(result: Mapping) -> Dict[str, Dict[Any, Dict[str, Optional[float]]]]:
 
 
 def _law_name(law: str) -> str:
-    return _LAW_NAMES.get(law, law.upper())
+    return law.upper()
 
 
 def sweep_figure(result: Mapping, path: PathLike) -> None:
