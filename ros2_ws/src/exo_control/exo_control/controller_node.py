@@ -230,11 +230,15 @@ class JointControllerNode(Node):
         self._new_gains = (gains, changed)
         return SetParametersResult(successful=True)
 
-    def _apply_gains(self, stamp: int) -> None:
-        """Retune the law with the pending gains from the state ``stamp`` on; log, publish."""
+    def _apply_gains(self) -> tuple:
+        """Retune the law with the pending gains; return them and the changed values."""
         gains, changed = self._new_gains
         self._new_gains = None
         self.law.retune(gains)
+        return gains, changed
+
+    def _report_gains(self, stamp: int, gains, changed) -> None:
+        """Publish and log a gain change that took effect at the state ``stamp``."""
         event = ParameterEvent(stamp=time_msg(stamp), node=self.get_fully_qualified_name())
         event.changed_parameters = [Parameter(name, Parameter.Type.DOUBLE, value)
                                     .to_parameter_msg() for name, value in changed.items()]
@@ -303,8 +307,9 @@ class JointControllerNode(Node):
             reference.lookup(stamp, self._column)
         decision = self.guard.check(stamp, q, qdot, ref, covered, self.now_ns)
         if type(decision) is Step:
+            retuned = None
             if self._new_gains is not None:  # a live gain change: from this step on
-                self._apply_gains(stamp)
+                retuned = self._apply_gains()
             if decision.recovered_from is not None:
                 self.get_logger().info(f'inputs good again after: {decision.recovered_from}; '
                                        'resetting the law')
@@ -312,6 +317,8 @@ class JointControllerNode(Node):
             rec = self.law.step(decision.q_d, decision.qdot_d, decision.qddot_d, decision.q,
                                 decision.qdot)
             self._publish(stamp, rec)
+            if retuned is not None:  # reported after the command the simulator waits for
+                self._report_gains(stamp, *retuned)
             if self.commands_sent % 1000 == 0:
                 reference.drop_before(stamp)
         elif type(decision) is Zero:
