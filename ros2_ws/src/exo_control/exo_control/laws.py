@@ -590,9 +590,6 @@ class JointController(abc.ABC):
                              f'{self.name!r}, got {type(gains).__name__}')
         self._gains = gains
         self._setup()
-        e_hat = getattr(self, '_E_hat', None)
-        if e_hat is not None:
-            self._E_hat = min(max(e_hat, self._E_hat0), self._E_max)
 
     @property
     def dt(self) -> float:
@@ -646,6 +643,21 @@ class JointController(abc.ABC):
             If an input is not finite (the controller state is left unchanged).
 
         """
+
+
+class _SlidingGain:
+    """
+    Mixin of the sliding laws: a retune keeps ``_E_hat`` in the new gains' range.
+
+    :meth:`JointController.retune`, then ``_E_hat`` clamped into ``[_E_hat0, _E_max]``.
+    Methods only, no slots.
+    """
+
+    __slots__ = ()
+
+    def retune(self, gains) -> None:
+        super().retune(gains)
+        self._E_hat = min(max(self._E_hat, self._E_hat0), self._E_max)
 
 
 class _FirstOrderModel:
@@ -706,7 +718,7 @@ class MFC(_FirstOrderModel, JointController):
         return StepRecord(q_d, qdot_d, q, qdot, e, x1, s, 0.0, F_hat, tau_unsat, tau)
 
 
-class _FirstOrderSliding(_FirstOrderModel, JointController):
+class _FirstOrderSliding(_SlidingGain, _FirstOrderModel, JointController):
     """Shared step of NFTSMC (constant E) and MFANFTSMC (adaptive E_hat)."""
 
     #: Whether E_hat adapts (class constant of the concrete laws).
@@ -813,7 +825,7 @@ class MFANFTSMC(_FirstOrderSliding):
         return self._E_hat
 
 
-class TDE2(JointController):
+class TDE2(_SlidingGain, JointController):
     """Second-order time-delay-estimation law with an adaptive NFTSM term (not in the paper)."""
 
     name = 'tde2'
