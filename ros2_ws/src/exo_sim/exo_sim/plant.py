@@ -439,6 +439,7 @@ class ExoPlant:
         states = pb.getJointStates(self._body, self._jidx, physicsClientId=self._cid)
         self._q = np.array([s[0] for s in states])
         self._qd = np.array([s[1] for s in states])
+        self._state: Optional[PlantState] = None  # built by state() once per step
 
     def _rigid_terms(self, q: np.ndarray, qd: Optional[np.ndarray]):
         """``M(q)`` (12x12) and, if ``qd`` is given, ``h(q, qd)`` (12), canonical order."""
@@ -688,11 +689,16 @@ class ExoPlant:
         """
         Return the current joint state; see :class:`PlantState`.
 
-        All 12 joints, canonical order.
+        All 12 joints, canonical order. Built once per step (the simulator, the device and
+        the wearer each ask for it; it is immutable, so they share it).
         """
         self._require_open()
-        return PlantState(q=tuple(self._q.tolist()), qdot=tuple(self._qd.tolist()),
-                          effort=tuple(self._effort.tolist()))
+        state = self._state
+        if state is None:
+            state = self._state = PlantState(q=tuple(self._q.tolist()),
+                                             qdot=tuple(self._qd.tolist()),
+                                             effort=tuple(self._effort.tolist()))
+        return state
 
     def mass_matrix(self) -> np.ndarray:
         """

@@ -58,7 +58,7 @@ class EmulatedPlant:
         if self.wearer is not None and self._external is None:
             st = self.plant.state()
             self._external = self.wearer.torque(st.q, st.qdot)
-            self.wearer_torque = tuple(float(v) for v in self._external)
+            self.wearer_torque = tuple(self._external.tolist())
         self.plant.prepare()
 
     def step(self, torques: Sequence[float]):
