@@ -84,16 +84,31 @@ def urdf_path(name: str = 'exo.urdf') -> Path:
     return _share_file('urdf', name)
 
 
+def yaml_error(exc: yaml.YAMLError) -> str:
+    """Return one line saying what is wrong in a YAML text and where (line, column)."""
+    problem = getattr(exc, 'problem', None) or ' '.join(str(exc).split())
+    mark = getattr(exc, 'problem_mark', None)
+    if mark is not None:
+        return f'{problem} (line {mark.line + 1}, column {mark.column + 1})'
+    return problem
+
+
 def read_yaml_mapping(path: PathLike) -> dict:
-    """Read a YAML file's top-level mapping; ValueError naming the file for any problem."""
+    """
+    Read a YAML file's top-level mapping.
+
+    Raises ``ValueError``, one line naming the file, for any problem: ``<path>: cannot read:
+    <reason>``, ``<path>: not valid YAML: <what> (line, column)``, ``<path>: expected a mapping
+    at the top level``.
+    """
     path = Path(path)
     try:
         with path.open('r', encoding='utf-8') as stream:
             data = yaml.safe_load(stream)
     except OSError as exc:
-        raise ValueError(f'{path}: cannot read: {exc.strerror}') from exc
+        raise ValueError(f'{path}: cannot read: {exc.strerror}') from None
     except yaml.YAMLError as exc:
-        raise ValueError(f'{path}: not valid YAML: {exc}') from exc
+        raise ValueError(f'{path}: not valid YAML: {yaml_error(exc)}') from None
     if not isinstance(data, dict):
         raise ValueError(f'{path}: expected a mapping at the top level')
     return data

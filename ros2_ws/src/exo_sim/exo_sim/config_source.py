@@ -3,26 +3,18 @@ Read the configuration a loader is given: the default file, another file or a ma
 
 The YAML loaders of exo_sim (drives, device, wearer) take ``None`` (their default file), a path
 or an already-parsed mapping; :func:`read_mapping` turns each into ``(label, mapping)`` with the
-same one-line errors, named by the loader's parameter.
+same one-line errors (:func:`exo_description.model.read_yaml_mapping`'s), named by the loader's
+parameter.
 """
 
 from pathlib import Path
 from typing import Any, Mapping, Tuple, Union
 
-import yaml
+from exo_description.model import read_yaml_mapping
 
-__all__ = ['read_mapping', 'yaml_error']
+__all__ = ['read_mapping']
 
 PathLike = Union[str, Path]
-
-
-def yaml_error(exc: yaml.YAMLError) -> str:
-    """Return one line saying what is wrong in a YAML text and where (line, column)."""
-    problem = getattr(exc, 'problem', None) or ' '.join(str(exc).split())
-    mark = getattr(exc, 'problem_mark', None)
-    if mark is not None:
-        return f'{problem} (line {mark.line + 1}, column {mark.column + 1})'
-    return problem
 
 
 def read_mapping(source: Union[None, PathLike, Mapping], *, parameter: str,
@@ -55,12 +47,9 @@ def read_mapping(source: Union[None, PathLike, Mapping], *, parameter: str,
         path = Path(source) if source is not None else Path(default)
         label = str(path)
         try:
-            with path.open('r', encoding='utf-8') as stream:
-                data = yaml.safe_load(stream)
-        except OSError as exc:
-            raise ValueError(f'{parameter}: {path}: cannot read: {exc.strerror}') from None
-        except yaml.YAMLError as exc:
-            raise ValueError(f'{parameter}: {path}: not valid YAML: {yaml_error(exc)}') from None
+            data = read_yaml_mapping(path)
+        except ValueError as exc:
+            raise ValueError(f'{parameter}: {exc}') from None
     elif isinstance(source, Mapping):
         label, data = '<dict>', source
     else:
