@@ -41,7 +41,7 @@ from typing import Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, finite_number
-from exo_sim.config_source import read_mapping
+from exo_sim.config_source import config_file, read_mapping
 
 PACKAGE = 'exo_sim'
 #: File name of the default actuator configuration in ``share/exo_sim/config``.
@@ -152,16 +152,7 @@ def default_config_path() -> Path:
         ``config/actuators.yaml`` next to this package.
 
     """
-    try:
-        from ament_index_python.packages import (PackageNotFoundError,
-                                                 get_package_share_directory)
-    except ImportError:
-        return Path(__file__).resolve().parent.parent / 'config' / DEFAULT_CONFIG_NAME
-    try:
-        share = get_package_share_directory(PACKAGE)
-    except PackageNotFoundError:
-        return Path(__file__).resolve().parent.parent / 'config' / DEFAULT_CONFIG_NAME
-    return Path(share) / 'config' / DEFAULT_CONFIG_NAME
+    return config_file(DEFAULT_CONFIG_NAME)
 
 
 def _fields(entry, fields: Sequence[str], where: str) -> dict:

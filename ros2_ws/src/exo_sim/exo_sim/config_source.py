@@ -12,9 +12,29 @@ from typing import Any, Mapping, Tuple, Union
 
 from exo_description.model import read_yaml_mapping
 
-__all__ = ['read_mapping']
+__all__ = ['config_file', 'read_mapping']
 
 PathLike = Union[str, Path]
+
+
+def config_file(name: str) -> Path:
+    """
+    Return the path of exo_sim's configuration file ``name``.
+
+    ``<share>/exo_sim/config/<name>`` located with the ament index; when the ament index does
+    not know ``exo_sim`` (a bare source checkout), the source tree's ``config/<name>`` next to
+    this package.
+    """
+    source = Path(__file__).resolve().parent.parent / 'config' / name
+    try:
+        from ament_index_python.packages import (PackageNotFoundError,
+                                                 get_package_share_directory)
+    except ImportError:
+        return source
+    try:
+        return Path(get_package_share_directory('exo_sim')) / 'config' / name
+    except PackageNotFoundError:
+        return source
 
 
 def read_mapping(source: Union[None, PathLike, Mapping], *, parameter: str,

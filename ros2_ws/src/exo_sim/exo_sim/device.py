@@ -33,7 +33,7 @@ from types import MappingProxyType
 from typing import Mapping, Sequence, Tuple, Union
 
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, finite_number
-from exo_sim.config_source import read_mapping
+from exo_sim.config_source import config_file, read_mapping
 
 __all__ = ['DriveDevice', 'DeviceConfig', 'load_device_config', 'DriveSensing',
            'DriveActuation', 'stick_slip_arrays', 'ENCODER_BITS_RANGE']
@@ -157,17 +157,7 @@ def _drive(entry, where: str) -> DriveDevice:
 
 def default_device_path() -> Path:
     """Path of the installed ``config/device_rehab.yaml`` (the source tree's when bare)."""
-    from exo_sim.actuators import PACKAGE
-    source = Path(__file__).resolve().parent.parent / 'config' / DEFAULT_DEVICE_NAME
-    try:
-        from ament_index_python.packages import (PackageNotFoundError,
-                                                 get_package_share_directory)
-    except ImportError:
-        return source
-    try:
-        return Path(get_package_share_directory(PACKAGE)) / 'config' / DEFAULT_DEVICE_NAME
-    except PackageNotFoundError:
-        return source
+    return config_file(DEFAULT_DEVICE_NAME)
 
 
 def load_device_config(source: Union[None, PathLike, Mapping] = None) -> DeviceConfig:

@@ -35,14 +35,13 @@ from typing import Dict, Mapping, NamedTuple, Sequence, Tuple, Union
 import numpy as np
 
 from exo_description.model import ALL_JOINTS, finite_number, SIDES
-from exo_sim.config_source import read_mapping
+from exo_sim.config_source import config_file, read_mapping
 
 __all__ = ['DEFAULT_CONFIG_NAME', 'PASSIVE_JOINT_TYPES', 'WEARER_JOINTS', 'CalibrationParameters',
            'ReflexCalibration', 'ReflexParameters', 'Wearer', 'WearerConfig',
            'calibrate_reflex_gain', 'default_config_path', 'load_wearer_config',
            'riener_edrich_moments']
 
-PACKAGE = 'exo_sim'
 #: File name of the default wearer configuration in ``share/exo_sim/config``.
 DEFAULT_CONFIG_NAME = 'wearer_spastic.yaml'
 #: Joint types that get a passive moment (per leg, in canonical order).
@@ -234,17 +233,7 @@ def default_config_path() -> Path:
         ``config/wearer_spastic.yaml`` next to this package.
 
     """
-    here = Path(__file__).resolve().parent.parent / 'config' / DEFAULT_CONFIG_NAME
-    try:
-        from ament_index_python.packages import (PackageNotFoundError,
-                                                 get_package_share_directory)
-    except ImportError:
-        return here
-    try:
-        share = get_package_share_directory(PACKAGE)
-    except PackageNotFoundError:
-        return here
-    return Path(share) / 'config' / DEFAULT_CONFIG_NAME
+    return config_file(DEFAULT_CONFIG_NAME)
 
 
 def _fields(entry, required: Sequence[str], optional: Sequence[str], where: str) -> dict:
