@@ -41,7 +41,7 @@ from typing import Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, finite_number
-from exo_sim.config_source import config_file, read_mapping
+from exo_sim.config_source import config_file, joint_section, mapping_fields, read_mapping
 
 PACKAGE = 'exo_sim'
 #: File name of the default actuator configuration in ``share/exo_sim/config``.
@@ -156,28 +156,8 @@ def default_config_path() -> Path:
 
 
 def _fields(entry, fields: Sequence[str], where: str) -> dict:
-    if not isinstance(entry, Mapping):
-        raise ValueError(f'{where}: expected a mapping with {", ".join(fields)}')
-    unknown = sorted(set(entry) - set(fields))
-    if unknown:
-        raise ValueError(f'{where}: unknown field(s) {", ".join(map(str, unknown))}')
-    missing = [f for f in fields if f not in entry]
-    if missing:
-        raise ValueError(f'{where}: missing field(s) {", ".join(missing)}')
-    return {f: finite_number(entry[f], f'{where}.{f}') for f in fields}
-
-
-def _section(data: Mapping, key: str, names: Sequence[str], where: str) -> Mapping:
-    section = data.get(key)
-    if not isinstance(section, Mapping):
-        raise ValueError(f'{where}: {key}: expected a mapping keyed by joint name')
-    unknown = sorted(set(section) - set(names))
-    if unknown:
-        raise ValueError(f'{where}: {key}: unknown joint(s) {", ".join(map(str, unknown))}')
-    missing = [n for n in names if n not in section]
-    if missing:
-        raise ValueError(f'{where}: {key}: missing joint(s) {", ".join(missing)}')
-    return section
+    return {f: finite_number(v, f'{where}.{f}')
+            for f, v in mapping_fields(entry, fields, where=where).items()}
 
 
 def _drive(entry, where: str) -> DriveParameters:
@@ -230,8 +210,8 @@ def load_actuator_config(source: Union[None, PathLike, Mapping] = None) -> Actua
     unknown = sorted(set(map(str, data)) - {'drives', 'passive'})
     if unknown:
         raise ValueError(f'{where}: unknown top-level key(s) {", ".join(unknown)}')
-    drives_in = _section(data, 'drives', ACTUATED_JOINTS, where)
-    passive_in = _section(data, 'passive', PASSIVE_JOINTS, where)
+    drives_in = joint_section(data, 'drives', ACTUATED_JOINTS, where)
+    passive_in = joint_section(data, 'passive', PASSIVE_JOINTS, where)
     drives = {n: _drive(drives_in[n], f'{where}: drives.{n}') for n in ACTUATED_JOINTS}
     passive = {n: _passive(passive_in[n], f'{where}: passive.{n}') for n in PASSIVE_JOINTS}
     return ActuatorConfig(drives=MappingProxyType(drives), passive=MappingProxyType(passive),

@@ -8,11 +8,11 @@ parameter.
 """
 
 from pathlib import Path
-from typing import Any, Mapping, Tuple, Union
+from typing import Any, Mapping, Sequence, Tuple, Union
 
 from exo_description.model import read_yaml_mapping
 
-__all__ = ['config_file', 'read_mapping']
+__all__ = ['config_file', 'joint_section', 'mapping_fields', 'read_mapping']
 
 PathLike = Union[str, Path]
 
@@ -78,3 +78,64 @@ def read_mapping(source: Union[None, PathLike, Mapping], *, parameter: str,
     if not isinstance(data, Mapping):
         raise ValueError(f'{parameter}: {label}: expected a mapping at the top level')
     return label, data
+
+
+def mapping_fields(entry, required: Sequence[str], optional: Sequence[str] = (), *,
+                   where: str, list_known: bool = False) -> dict:
+    """
+    Return the fields of one configuration entry, checked by name.
+
+    Parameters
+    ----------
+    entry : object
+        Must be a mapping of ``required`` and, if present, ``optional`` fields, and no other.
+    required, optional : sequence of str
+        Field names.
+    where : str
+        The error prefix (file and path of the entry).
+    list_known : bool
+        Whether the unknown-field error lists the known fields too.
+
+    Returns
+    -------
+    dict
+        Field -> value (not converted), the present fields in the order of ``required`` then
+        ``optional``.
+
+    Raises
+    ------
+    ValueError
+        One line: not a mapping; unknown field(s); missing field(s).
+
+    """
+    allowed = tuple(required) + tuple(optional)
+    if not isinstance(entry, Mapping):
+        raise ValueError(f'{where}: expected a mapping with {", ".join(allowed)}')
+    unknown = sorted(set(map(str, entry)) - set(allowed))
+    if unknown:
+        known = f' (known: {", ".join(allowed)})' if list_known else ''
+        raise ValueError(f'{where}: unknown field(s) {", ".join(unknown)}{known}')
+    missing = [f for f in required if f not in entry]
+    if missing:
+        raise ValueError(f'{where}: missing field(s) {", ".join(missing)}')
+    return {f: entry[f] for f in allowed if f in entry}
+
+
+def joint_section(data: Mapping, key: str, names: Sequence[str], where: str,
+                  what: str = 'joint name') -> Mapping:
+    """
+    Return ``data[key]``, checked to be a mapping keyed by exactly ``names``.
+
+    Raises ``ValueError`` (one line, prefixed ``<where>: <key>:``): not a mapping keyed by
+    ``what``, unknown joint(s), missing joint(s).
+    """
+    section = data.get(key)
+    if not isinstance(section, Mapping):
+        raise ValueError(f'{where}: {key}: expected a mapping keyed by {what}')
+    unknown = sorted(set(map(str, section)) - set(names))
+    if unknown:
+        raise ValueError(f'{where}: {key}: unknown joint(s) {", ".join(unknown)}')
+    missing = [n for n in names if n not in section]
+    if missing:
+        raise ValueError(f'{where}: {key}: missing joint(s) {", ".join(missing)}')
+    return section

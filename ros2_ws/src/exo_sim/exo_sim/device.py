@@ -33,7 +33,7 @@ from types import MappingProxyType
 from typing import Mapping, Sequence, Tuple, Union
 
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, finite_number
-from exo_sim.config_source import config_file, read_mapping
+from exo_sim.config_source import config_file, joint_section, mapping_fields, read_mapping
 
 __all__ = ['DriveDevice', 'DeviceConfig', 'load_device_config', 'DriveSensing',
            'DriveActuation', 'stick_slip_arrays', 'ENCODER_BITS_RANGE']
@@ -125,15 +125,7 @@ def _integer(value, where: str) -> int:
 
 
 def _drive(entry, where: str) -> DriveDevice:
-    if not isinstance(entry, Mapping):
-        raise ValueError(f'{where}: expected a mapping with {", ".join(_FIELDS)}')
-    unknown = sorted(map(str, set(entry) - set(_FIELDS)))
-    if unknown:
-        raise ValueError(f'{where}: unknown field(s) {", ".join(unknown)} (known: '
-                         f'{", ".join(_FIELDS)})')
-    missing = [f for f in _FIELDS if f not in entry]
-    if missing:
-        raise ValueError(f'{where}: missing field(s) {", ".join(missing)}')
+    entry = mapping_fields(entry, _FIELDS, where=where, list_known=True)
     v = {f: _integer(entry[f], f'{where}.{f}') if f in _INTEGER_FIELDS
          else finite_number(entry[f], f'{where}.{f}') for f in _FIELDS}
     low, high = ENCODER_BITS_RANGE
@@ -186,15 +178,7 @@ def load_device_config(source: Union[None, PathLike, Mapping] = None) -> DeviceC
     if unknown:
         raise ValueError(f'{where}: unknown top-level key(s) {", ".join(unknown)} (known: '
                          'drives)')
-    drives_in = data.get('drives')
-    if not isinstance(drives_in, Mapping):
-        raise ValueError(f'{where}: drives: expected a mapping keyed by actuated joint name')
-    unknown = sorted(map(str, set(drives_in) - set(ACTUATED_JOINTS)))
-    if unknown:
-        raise ValueError(f'{where}: drives: unknown joint(s) {", ".join(unknown)}')
-    missing = [n for n in ACTUATED_JOINTS if n not in drives_in]
-    if missing:
-        raise ValueError(f'{where}: drives: missing joint(s) {", ".join(missing)}')
+    drives_in = joint_section(data, 'drives', ACTUATED_JOINTS, where, 'actuated joint name')
     drives = {n: _drive(drives_in[n], f'{where}: drives.{n}') for n in ACTUATED_JOINTS}
     return DeviceConfig(drives=MappingProxyType(drives), source=label)
 

@@ -35,7 +35,7 @@ from typing import Dict, Mapping, NamedTuple, Sequence, Tuple, Union
 import numpy as np
 
 from exo_description.model import ALL_JOINTS, finite_number, SIDES
-from exo_sim.config_source import config_file, read_mapping
+from exo_sim.config_source import config_file, mapping_fields, read_mapping
 
 __all__ = ['DEFAULT_CONFIG_NAME', 'PASSIVE_JOINT_TYPES', 'WEARER_JOINTS', 'CalibrationParameters',
            'ReflexCalibration', 'ReflexParameters', 'Wearer', 'WearerConfig',
@@ -236,19 +236,6 @@ def default_config_path() -> Path:
     return config_file(DEFAULT_CONFIG_NAME)
 
 
-def _fields(entry, required: Sequence[str], optional: Sequence[str], where: str) -> dict:
-    allowed = tuple(required) + tuple(optional)
-    if not isinstance(entry, Mapping):
-        raise ValueError(f'{where}: expected a mapping with {", ".join(allowed)}')
-    unknown = sorted(set(map(str, entry)) - set(allowed))
-    if unknown:
-        raise ValueError(f'{where}: unknown field(s) {", ".join(unknown)}')
-    missing = [f for f in required if f not in entry]
-    if missing:
-        raise ValueError(f'{where}: missing field(s) {", ".join(missing)}')
-    return {f: entry[f] for f in allowed if f in entry}
-
-
 def _numbers(entry: Mapping, where: str) -> dict:
     return {f: finite_number(v, f'{where}.{f}') for f, v in entry.items()}
 
@@ -301,24 +288,24 @@ def load_wearer_config(source: Union[None, PathLike, Mapping] = None) -> WearerC
     label, data = read_mapping(source, parameter='wearer_config',
                                default=default_config_path())
     where = f'wearer_config: {label}'
-    top = _fields(data, _TOP_REQUIRED, _TOP_OPTIONAL, where)
+    top = mapping_fields(data, _TOP_REQUIRED, _TOP_OPTIONAL, where=where)
     legs = _spastic_legs(top['spastic_legs'], f'{where}: spastic_legs')
 
-    scale_in = _fields(top.get('passive_scale', {}), (), PASSIVE_JOINT_TYPES,
-                       f'{where}: passive_scale')
+    scale_in = mapping_fields(top.get('passive_scale', {}), (), PASSIVE_JOINT_TYPES,
+                              where=f'{where}: passive_scale')
     scale = dict.fromkeys(PASSIVE_JOINT_TYPES, 1.0)
     scale.update(_numbers(scale_in, f'{where}: passive_scale'))
     _at_least(scale, PASSIVE_JOINT_TYPES, f'{where}: passive_scale')
 
-    reflex = _numbers(_fields(top['reflex'], _REFLEX_REQUIRED, _REFLEX_OPTIONAL,
-                              f'{where}: reflex'), f'{where}: reflex')
+    reflex = _numbers(mapping_fields(top['reflex'], _REFLEX_REQUIRED, _REFLEX_OPTIONAL,
+                                     where=f'{where}: reflex'), f'{where}: reflex')
     reflex.setdefault('gain_scale', 1.0)
     _at_least(reflex, ('gain_scale', 'delay', 'activation_time_constant', 'threshold_std_deg_s',
                        'stride_hysteresis'), f'{where}: reflex')
     _at_least(reflex, ('threshold_min_deg_s',), f'{where}: reflex', strict=True)
 
-    cal = _numbers(_fields(top['calibration'], _CALIBRATION_FIELDS, (),
-                           f'{where}: calibration'), f'{where}: calibration')
+    cal = _numbers(mapping_fields(top['calibration'], _CALIBRATION_FIELDS,
+                                  where=f'{where}: calibration'), f'{where}: calibration')
     config = WearerConfig(spastic_legs=legs, passive_scale=MappingProxyType(scale),
                           reflex=ReflexParameters(**reflex),
                           calibration=CalibrationParameters(**cal), source=label)
