@@ -14,7 +14,6 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
 
   <exec_depend>exo_gait</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
