@@ -125,7 +125,10 @@ def test_bad_intentions_are_refused_throttled_and_fast_still_switches(ros_domain
     assert longest_line <= MAX_LINE, longest_line
     assert max(len(full) for full in graph.output.splitlines()) < 2000
     assert 'F' * 300 not in graph.output
-    refusals = [(t, text) for t, text in lines if text.startswith('refusing intention')]
+    # (the shutdown's "refusing intention: N more line(s) suppressed since the last one" is the
+    # throttle's closing count, not a refusal line: it can come less than 1 s after the last)
+    refusals = [(t, text) for t, text in lines if text.startswith('refusing intention')
+                and not text.startswith('refusing intention:')]
     # one cause: two refusal lines are at least the throttle period (1 s) apart
     gaps = [b[0] - a[0] for a, b in zip(refusals, refusals[1:])]
     assert min(gaps) >= 0.99, gaps
