@@ -195,7 +195,7 @@ def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
         # no switch scheduled yet: NaN times
         assert math.isnan(obs.get(contract.MODE_TOPIC)[0].switch_time)
         assert math.isnan(obs.get(contract.MODE_TOPIC)[0].transient_end)
-        sent_at = obs.sim_time()
+        sent_at_ns = obs.sim_time_ns()
         obs.publish(contract.INTENTION_TOPIC, String(data='fast'), graph_qos.INTENTION_QOS)
         line = graph.wait_for_line(r'switch to fast mode scheduled at t = ([0-9.]+) s '
                                    r'\(intention received at t = ([0-9.]+) s\)')
@@ -212,8 +212,10 @@ def test_intention_switches_gait_and_bad_intention_is_refused(ros_domain_id):
         obs.close()
     assert code == 0, graph.output
     graph.assert_no_traceback()
-    # the switch falls at the first uncovered instant, within 100 ms of the message's arrival
-    assert sent_at <= received <= ts <= received + 0.1
+    # the switch falls at the first uncovered instant, within 100 ms of the message's arrival;
+    # compared in whole ms (the log's precision; sim time steps by 1 ms), never as float sums
+    sent_ms, received_ms, ts_ms = sent_at_ns // 10**6, round(received * 1e3), round(ts * 1e3)
+    assert sent_ms <= received_ms <= ts_ms <= received_ms + 100
     modes = obs.get(contract.MODE_TOPIC)
     assert [m.mode for m in modes] == ['slow', 'transition', 'fast']
     # GaitMode carries the switch: Ts (to the ms of the log line) and Ts + T0

@@ -101,7 +101,7 @@ def test_bad_intentions_are_refused_throttled_and_fast_still_switches(ros_domain
         send_until_logged('after the flood', r"refusing intention 'after the flood'")
         assert modes() == ['slow'], modes()
         assert 'switch to fast mode scheduled' not in graph.output
-        sent_at = obs.sim_time()
+        sent_at_ns = obs.sim_time_ns()
         publisher.publish(String(data='fast'))
         line = graph.wait_for_line(r'switch to fast mode scheduled at t = ([0-9.]+) s '
                                    r'\(intention received at t = ([0-9.]+) s\)')
@@ -114,7 +114,7 @@ def test_bad_intentions_are_refused_throttled_and_fast_still_switches(ros_domain
     assert code == 0, graph.output[-5000:]
     graph.assert_no_traceback()
     received = float(re.search(r'intention received at t = ([0-9.]+) s', line).group(1))
-    assert received >= sent_at - 0.0005  # logged with 3 decimals
+    assert round(received * 1e3) >= sent_at_ns // 10**6  # in whole ms, the log's precision
     assert modes()[:2] == ['slow', 'transition']
 
     lines = _gait_lines(graph.output)

@@ -114,6 +114,15 @@ class Observer:
         clocks = self.get(topic)
         return clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9 if clocks else -1.0
 
+    def sim_time_ns(self, topic='/clock'):
+        """The newest ``/clock`` this observer recorded, in integer ns (-1 before the first).
+
+        Exact, for comparing with times the nodes log: ``sim_time()``'s float sum can be one
+        ulp above the millisecond it stands for (1.9300000000000002 for 1.930 s).
+        """
+        clocks = self.get(topic)
+        return clocks[-1].clock.sec * 10**9 + clocks[-1].clock.nanosec if clocks else -1
+
     def get(self, topic):
         with self.lock:
             return list(self.messages[topic])
