@@ -392,6 +392,17 @@ def decode_joint_state(data) -> JointStateView:
     return _read_joint_state(_as_bytes(data))[0]
 
 
+def _joint_state_header(names: Tuple[str, ...], frame_id: str, what: str) -> '_Layout':
+    """Lay out a JointState up to its first array: the stamp's slot, frame id, names."""
+    layout = _Layout()
+    layout.slot('iI', 8, 4)
+    layout.string(frame_id, f'{what} frame_id')
+    layout.u32(len(names))
+    for i, name in enumerate(names):
+        layout.string(name, f'{what} names[{i}]')
+    return layout
+
+
 class JointStateCodec:
     """
     Encoder of ``sensor_msgs/msg/JointState`` for a fixed list of joint names.
@@ -416,15 +427,9 @@ class JointStateCodec:
     def __init__(self, names: Sequence[str], frame_id: str = 'pelvis'):
         self.names = tuple(names)
         self.frame_id = frame_id
-        n = len(self.names)
-        layout = _Layout()
-        layout.slot('iI', 8, 4)
-        layout.string(frame_id, 'JointStateCodec frame_id')
-        layout.u32(n)
-        for i, name in enumerate(self.names):
-            layout.string(name, f'JointStateCodec names[{i}]')
+        layout = _joint_state_header(self.names, frame_id, 'JointStateCodec')
         for _ in range(3):
-            layout.doubles(n)
+            layout.doubles(len(self.names))
         self._pack = layout.finish().pack
         header, self._prefix, self._run_velocity, self._run_effort = layout.runs
         assert header == CDR_LE_HEADER
@@ -493,12 +498,7 @@ class JointEffortCodec:
     def __init__(self, names: Sequence[str], frame_id: str = 'pelvis'):
         self.names = tuple(names)
         self.frame_id = frame_id
-        layout = _Layout()
-        layout.slot('iI', 8, 4)
-        layout.string(frame_id, 'JointEffortCodec frame_id')
-        layout.u32(len(self.names))
-        for i, name in enumerate(self.names):
-            layout.string(name, f'JointEffortCodec names[{i}]')
+        layout = _joint_state_header(self.names, frame_id, 'JointEffortCodec')
         layout.u32(0)  # position: empty
         layout.u32(0)  # velocity: empty
         layout.doubles(len(self.names))
