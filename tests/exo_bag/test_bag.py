@@ -96,6 +96,18 @@ def test_definition_lists_each_dependency_once_in_rosbag2_order():
     assert message_definition('std_msgs/msg/String') == _share_text('std_msgs', 'String')
 
 
+def test_definition_names_types_as_their_fields_do_with_same_package_names_resolved():
+    # JointTrajectory names JointTrajectoryPoint without its package; Duration and Time come in
+    # through different fields, each once. Never MSG: pkg/msg/Name: Lichtblick's parser (the live
+    # bridge serves these texts too) rejects that form
+    text = message_definition('trajectory_msgs/msg/JointTrajectory')
+    headers = [line for line in text.splitlines() if line.startswith('MSG: ')]
+    assert headers == ['MSG: std_msgs/Header', 'MSG: builtin_interfaces/Time',
+                       'MSG: trajectory_msgs/JointTrajectoryPoint',
+                       'MSG: builtin_interfaces/Duration']
+    assert all('/msg/' not in line for line in headers)
+
+
 def test_definition_parses_with_rosbags():
     from rosbags.typesys import get_types_from_msg
     for type_name in ('sensor_msgs/msg/JointState', 'sensor_msgs/msg/Imu',

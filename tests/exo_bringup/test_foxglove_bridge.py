@@ -1,7 +1,7 @@
 """Tests of ``ros2 run exo_bringup foxglove_bridge`` (launch_testing style) and of its schemas.
 
-* ROS-free unit tests of :mod:`exo_bringup.ros2msg_schema`: the ``ros2msg`` text, checked with
-  mcap_ros2's and rosbags' decoders.
+* The advertised ``ros2msg`` schemas (rosbag2's definitions, :mod:`exo_bag.interfaces`, tested
+  there) decode rclpy's CDR with mcap_ros2's and rosbags' decoders.
 * Integration tests: each starts processes on its own ROS_DOMAIN_ID (a small talker, this file
   run as a script, or the real lockstep graph), the bridge on 127.0.0.1 and an ephemeral port, and
   a WebSocket client written here on the standard library (``websockets`` is not installed;
@@ -34,24 +34,20 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'support'))
 
-from exo_bringup import ros2msg_schema  # noqa: E402
 from foxglove_client import FoxgloveClient, WsClient  # noqa: E402
-from exo_bringup.ros2msg_schema import schema_text, SchemaError, SEPARATOR  # noqa: E402
+from exo_bag.interfaces import full_type, message_definition  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 LICHTBLICK = ROOT / 'tests' / 'tools' / 'npm' / 'lichtblick'
-#: The subprotocol the SDK's server accepts (and a Foxglove/Lichtblick client offers).
+#: The line between two definitions of a concatenated ``ros2msg`` text (rosbag2's).
+SEPARATOR = '=' * 80 + '\n'
 #: Deadline of any single wait on the processes (s); generous for a loaded 2-core machine.
 WAIT_S = 60.0
 
 
-# ------------------------------------------------------------------------------------------
-# ros2msg_schema: unit tests (no ROS process)
-# ------------------------------------------------------------------------------------------
-
 def _sections(text):
-    """``[(name, body)]`` of a concatenated schema (the root's name is None)."""
-    parts = text.split(SEPARATOR + '\n')
+    """``[(name, body)]`` of a concatenated definition (the root's name is None)."""
+    parts = text.split(SEPARATOR)
     out = [(None, parts[0])]
     for part in parts[1:]:
         head, _, body = part.partition('\n')
@@ -60,92 +56,16 @@ def _sections(text):
     return out
 
 
-def test_schema_of_a_type_without_nested_types_is_its_msg_file():
-    text = schema_text('std_msgs/msg/String')
-    path = ros2msg_schema.find_msg_file('std_msgs/msg/String', ros2msg_schema.share_prefixes())
-    assert text == path.read_text(encoding='utf-8')
-    assert 'MSG:' not in text and SEPARATOR not in text
-
-
-def test_joint_state_schema_has_each_nested_type_once_named_package_slash_name():
-    text = schema_text('sensor_msgs/msg/JointState')
-    names = [name for name, _ in _sections(text)]
-    assert names == [None, 'std_msgs/Header', 'builtin_interfaces/Time']
-    assert 'MSG: std_msgs/msg/' not in text
-    # every separator starts a line
-    assert all(line == SEPARATOR or '=' * 10 not in line for line in text.splitlines())
-    assert '\n' + SEPARATOR + '\nMSG: std_msgs/Header\n' in text
-
-
-def test_trajectory_schema_resolves_same_package_names_and_dedups():
-    # JointTrajectory names JointTrajectoryPoint without its package; Duration and Time come in
-    # through different fields, each once
-    names = [n for n, _ in _sections(schema_text('trajectory_msgs/msg/JointTrajectory'))]
-    assert names == [None, 'std_msgs/Header', 'builtin_interfaces/Time',
-                     'trajectory_msgs/JointTrajectoryPoint', 'builtin_interfaces/Duration']
-    names = [n for n, _ in _sections(schema_text('diagnostic_msgs/DiagnosticArray'))]
-    assert names == [None, 'std_msgs/Header', 'builtin_interfaces/Time',
-                     'diagnostic_msgs/DiagnosticStatus', 'diagnostic_msgs/KeyValue']
-
-
-def test_type_name_forms():
-    assert ros2msg_schema.normalize_type('std_msgs/String') == 'std_msgs/msg/String'
-    assert ros2msg_schema.normalize_type('Point', 'geometry_msgs') == 'geometry_msgs/msg/Point'
-    for bad in ('String', 'a/b/c/d', 'std_msgs/srv/Trigger', '/String', ''):
-        with pytest.raises(SchemaError):
-            ros2msg_schema.normalize_type(bad)
-
-
-def test_field_parsing_skips_builtins_constants_comments_and_bounds():
-    text = ('# a comment naming pkg/Type\n'
-            'int32 A=1  # constant\n'
-            'string<=8 s\n'
-            'string<=8[<=3] names\n'
-            'float64[3] v "default"\n'
-            'Other[] others  # same package\n'
-            'geometry_msgs/Point p\n'
-            'geometry_msgs/msg/Point q\n'
-            '\n'
-            '   uint8[] data\n')
-    assert ros2msg_schema.message_dependencies(text, 'my_pkg') == [
-        'my_pkg/msg/Other', 'geometry_msgs/msg/Point']
-
-
-def _tree(tmp_path, files):
-    for rel, text in files.items():
-        path = tmp_path / 'share' / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text, encoding='utf-8')
-    return [tmp_path]
-
-
-def test_a_newline_goes_before_each_separator_when_a_file_has_none(tmp_path):
-    prefixes = _tree(tmp_path, {'p/msg/Outer.msg': 'p/Inner inner',    # no final newline
-                                'p/msg/Inner.msg': 'q/Leaf leaf',       # no final newline
-                                'q/msg/Leaf.msg': 'int32 x'})
-    text = schema_text('p/msg/Outer', prefixes)
-    assert text == ('p/Inner inner\n' + SEPARATOR + '\nMSG: p/Inner\nq/Leaf leaf\n'
-                    + SEPARATOR + '\nMSG: q/Leaf\nint32 x')
-
-
-def test_a_missing_msg_file_is_a_one_line_error_naming_the_type(tmp_path):
-    prefixes = _tree(tmp_path, {'p/msg/Outer.msg': 'p/Gone g\n'})
-    with pytest.raises(SchemaError) as err:
-        schema_text('p/msg/Outer', prefixes)
-    assert 'p/msg/Gone' in str(err.value) and 'used by p/msg/Outer' in str(err.value)
-    assert '\n' not in str(err.value)
-    with pytest.raises(SchemaError, match='no share/p/msg/Nope.msg'):
-        schema_text('p/msg/Nope', prefixes)
-
-
-def test_first_prefix_wins_and_ament_prefix_path_is_searched(tmp_path):
-    a, b = tmp_path / 'a', tmp_path / 'b'
-    _tree(a, {'p/msg/T.msg': 'int8 from_a\n'})
-    _tree(b, {'p/msg/T.msg': 'int8 from_b\n', 'p/msg/U.msg': 'int8 only_b\n'})
-    assert schema_text('p/msg/T', [a, b]) == 'int8 from_a\n'
-    prefixes = ros2msg_schema.share_prefixes({'AMENT_PREFIX_PATH': f'{b}{os.pathsep}{a}'})
-    assert prefixes[:2] == (b, a) and Path(sys.prefix) in prefixes
-    assert schema_text('p/msg/U', prefixes) == 'int8 only_b\n'
+def test_a_client_channel_names_a_message_type_in_either_form():
+    from exo_bag.errors import BagError
+    from exo_bringup.foxglove_bridge import message_type
+    assert message_type('std_msgs/String') == 'std_msgs/msg/String'
+    assert message_type('std_msgs/msg/String') == 'std_msgs/msg/String'
+    with pytest.raises(BagError, match=r'^std_srvs/srv/Trigger: not a message type'):
+        message_type('std_srvs/srv/Trigger')
+    for bad in ('String', 'a/b/c/d', '/String', ''):
+        with pytest.raises(BagError, match='not a ROS interface type name'):
+            message_type(bad)
 
 
 GRAPH_TYPES = ['rosgraph_msgs/msg/Clock', 'sensor_msgs/msg/JointState', 'std_msgs/msg/String',
@@ -244,14 +164,14 @@ def test_schema_decodes_rclpy_cdr_with_mcap_ros2_and_rosbags(type_name):
     from rosbags.typesys import get_types_from_msg, get_typestore, Stores
     msg = _sample_messages()[type_name]
     data = serialize_message(msg)
-    text = schema_text(type_name)
+    text = message_definition(type_name)
     decoded = _mcap_decoded_plain(_decode_mcap(type_name, text, data))
     assert decoded == _plain(msg)
     # rosbags reads each section of the concatenation as its own .msg: the same field
     # definitions as its own Jazzy type store has
     parsed = {}
     for name, body in _sections(text):
-        parsed.update(get_types_from_msg(body, ros2msg_schema.normalize_type(name or type_name)))
+        parsed.update(get_types_from_msg(body, full_type(name or type_name)))
     jazzy = get_typestore(Stores.ROS2_JAZZY)
     for name, (consts, fields) in parsed.items():
         if name.startswith('exo_msgs/'):
@@ -414,7 +334,7 @@ def test_bridge_serves_decodable_messages_parameters_and_the_sdk_subprotocol(ros
         js = client.channels[contract.JOINT_STATES_TOPIC]
         assert (js['encoding'], js['schemaName'], js['schemaEncoding']) == \
             ('cdr', 'sensor_msgs/msg/JointState', 'ros2msg')
-        assert js['schema'] == schema_text('sensor_msgs/msg/JointState')
+        assert js['schema'] == message_definition('sensor_msgs/msg/JointState')
         client.subscribe(contract.JOINT_STATES_TOPIC, contract.MODE_TOPIC, contract.CLOCK_TOPIC)
         got = {}
         deadline = time.monotonic() + WAIT_S
@@ -684,8 +604,9 @@ def test_lichtblick_parses_every_advertised_schema_and_decodes_a_message(ros_dom
     samples = [{'topic': ch['topic'], 'schemaName': ch['schemaName'], 'schema': ch['schema'],
                 'cdr': base64.b64encode(serialize_message(messages[ch['schemaName']])).decode()}
                for ch in channels]
-    # and the text rosbag2 writes (MSG: pkg/msg/Name) is what Lichtblick rejects: why ours differs
-    rosbag2_style = schema_text('sensor_msgs/msg/JointState').replace(
+    # the form rosbag2's message_definition_encoding.md shows (MSG: pkg/msg/Name) is what
+    # Lichtblick rejects; rosbag2's code, and exo_bag after it, names a type as its field does
+    rosbag2_style = message_definition('sensor_msgs/msg/JointState').replace(
         'MSG: std_msgs/Header', 'MSG: std_msgs/msg/Header')
     samples.append({'topic': 'rosbag2 style', 'schemaName': 'sensor_msgs/msg/JointState',
                     'schema': rosbag2_style, 'cdr': samples[0]['cdr']})

@@ -12,8 +12,9 @@ The live bridge: the graph's topics over the Foxglove WebSocket protocol (foxglo
   usage error (one line, exit 2). Every channel is created before the server starts: a channel
   added after a client connected was not always subscribable (foxglove-sdk 0.30.3).
 * **Messages**: the CDR bytes as DDS delivered them (raw subscriptions, never deserialized),
-  with the ``ros2msg`` schema of :mod:`exo_bringup.ros2msg_schema`, logged with the publisher's
-  source timestamp.
+  with the ``ros2msg`` schema that rosbag2 writes into a bag
+  (:func:`exo_bag.interfaces.message_definition`: the same text live and recorded, so a layout
+  made on a bag reads the live stream), logged with the publisher's source timestamp.
 * **Cost, and the graph's hot path:** a topic is subscribed in ROS only while a client subscribes
   to its channel (``Channel.has_sinks``), on a node that no executor spins, with a reader of
   depth 1 (best effort and volatile for the per-step 1 kHz topics, so the graph's writers wait
@@ -68,8 +69,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.validate_full_topic_name import validate_full_topic_name
 
 from exo_bag.errors import BagError
-from exo_bag.interfaces import message_class
-from exo_bringup import ros2msg_schema
+from exo_bag.interfaces import full_type, message_class, message_definition, split_type
 from exo_description.model import ACTUATED_JOINTS
 from exo_graph import contract
 from exo_graph import qos as graph_qos
@@ -196,6 +196,13 @@ def _number(name: str, value, high: float, zero_ok: bool = False) -> float:
         raise ValueError(f'parameter {name}: expected a number {">=" if zero_ok else ">"} 0 and '
                          f'<= {high:g}, got {value!r}')
     return float(value)
+
+
+def message_type(type_name: str) -> str:
+    """``pkg/msg/Name`` of a message type name (``pkg/Name`` too); BagError if it is not one."""
+    if split_type(type_name)[1] != 'msg':
+        raise BagError(f'{type_name}: not a message type (pkg/msg/Name)')
+    return full_type(type_name)
 
 
 class _Topic:
@@ -409,7 +416,7 @@ class ClientPublish:
                 raise ValueError(f'encoding {shorten(channel.encoding)} is not one of '
                                  f'{", ".join(CLIENT_ENCODINGS)}')
             validate_full_topic_name(topic)
-            type_name = ros2msg_schema.normalize_type(type_name)
+            type_name = message_type(type_name)
             known = KNOWN_TOPICS.get(topic)
             existing = {t for name, types in self.node.get_topic_names_and_types()
                         if name == topic for t in types}
@@ -639,7 +646,7 @@ class FoxgloveBridge(Node):
                     raise ValueError(f'parameter topics: {name}: has several types')
                 continue
             try:
-                text = ros2msg_schema.schema_text(type_name)
+                text = message_definition(type_name)
                 msg_class = message_class(type_name)
             except (ValueError, BagError) as exc:
                 if explicit:
