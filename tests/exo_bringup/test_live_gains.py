@@ -35,6 +35,10 @@ TOPIC = contract.gain_changes_topic(JOINT)
 DEADLINE = 300.0
 #: Steps the graph runs on after the change (then SIGINT).
 AFTER = 150
+#: The live alpha (the TDE's input gain: the TDE error after the change depends on it).
+ALPHA = 0.35
+#: The change as the node logs it and the event lists it.
+CHANGE = f'gain_kp = 4.0, gain_ki = 0.5, gain_alpha = {ALPHA}'
 
 
 def _wait(future, observer, what):
@@ -66,7 +70,9 @@ def live_run(tmp_path_factory, request):
             cli = {'set': _ros2('param', 'set', '/' + NODE, 'gain_kp', '-2.0')}
             accepted = _wait(client.set_parameters_atomically(
                 [Parameter('gain_kp', Parameter.Type.DOUBLE, 4.0),
-                 Parameter('gain_ki', Parameter.Type.DOUBLE, 0.5)]), observer, 'the set').result
+                 Parameter('gain_ki', Parameter.Type.DOUBLE, 0.5),
+                 Parameter('gain_alpha', Parameter.Type.DOUBLE, ALPHA)]), observer,
+                'the set').result
             observer.wait_until(lambda: observer.get(TOPIC), DEADLINE, f'a {TOPIC} message')
             (event,) = observer.get(TOPIC)
             # ... and the value the node holds now
@@ -120,9 +126,9 @@ def test_bad_values_are_refused_and_the_change_takes_effect_at_a_step(live_run):
     assert stamp_ns_of(event.stamp) == step * contract.STEP_NS and step >= 20
     assert event.node == '/' + NODE
     assert [(p.name, p.value.double_value) for p in event.changed_parameters] == [
-        ('gain_kp', 4.0), ('gain_ki', 0.5)]
+        ('gain_kp', 4.0), ('gain_ki', 0.5), ('gain_alpha', ALPHA)]
     t = f'{step / 1000:.3f}'
-    assert re.search(rf'\[{NODE}\]: gain_kp = 4\.0, gain_ki = 0\.5 from step {step} '
+    assert re.search(rf'\[{NODE}\]: {re.escape(CHANGE)} from step {step} '
                      rf'\(t = {t} s\)', output), output[-3000:]
 
 
@@ -156,8 +162,8 @@ def test_replay_applies_the_recorded_change_at_its_step_bit_for_bit(live_run, ro
                     r'difference 0; reference: recorded; gain changes applied: 1; wall ',
                     verdict), verdict
     assert f'step {step} (t = {step / 1000:.3f} s): setting the recorded gain change of ' \
-           f'{JOINT}: gain_kp = 4.0, gain_ki = 0.5' in output
-    assert f'gain_kp = 4.0, gain_ki = 0.5 from step {step} ' in output  # the replayed node
+           f'{JOINT}: {CHANGE}' in output
+    assert f'{CHANGE} from step {step} ' in output  # the replayed node
 
 
 def test_replay_without_the_change_differs_at_its_step(live_run, ros_domain_id, tmp_path):
@@ -178,3 +184,35 @@ def test_replay_without_the_change_differs_at_its_step(live_run, ros_domain_id, 
     assert code == 1, output[-5000:]
     assert verdict.startswith(f'replay: DIFFERENCE at step {step} (t = {step / 1000:.3f} s) '
                               f'joint {JOINT}: '), verdict
+
+
+def test_report_takes_the_tde_error_after_the_change_with_the_new_gains(live_run, tmp_path):
+    import dataclasses
+    import json
+    from exo_bringup import report
+    from exo_control.experiment import build_controllers
+    from exo_control.laws import FIELDS
+    from exo_control.metrics import tde_error_metrics
+    from exo_description.model import ALL_JOINTS
+    from exo_description.scenario import load_scenario
+    bag, _, _, _, event, _ = live_run
+    run = report.read_run(str(bag), 'live', quiet=True)
+    (k, values), = run.gain_changes[JOINT]
+    assert list(run.gain_changes) == [JOINT]
+    assert int(run.stamps[k]) == stamp_ns_of(event.stamp)
+    assert values == {'gain_kp': 4.0, 'gain_ki': 0.5, 'gain_alpha': ALPHA}
+    # the changed gains are the start gains with the three values replaced, nothing else
+    start = report.run_controllers(run)[JOINT].gains
+    (at, gains), = report.run_retunes(run)[JOINT]
+    assert at == k and gains == dataclasses.replace(start, Kp=4.0, Ki=0.5, alpha=ALPHA)
+    # report's metrics.json: the knee's TDE error uses alpha = ALPHA from the change on
+    assert report.main([f'{bag}=live', '--out', str(tmp_path / 'out'), '--quiet']) == 0
+    doc = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
+    got = doc['bags']['live']['joints'][JOINT]['tde_error']
+    controllers = build_controllers('mfc', joints=(JOINT,), gains_path=run.custom_data[
+        'gains_file'] or load_scenario(run.scenario).gains_path('mfc'))
+    args = (controllers, {JOINT: run.records[JOINT]},
+            {JOINT: run.true_qdot[:, ALL_JOINTS.index(JOINT)]})
+    with_change = tde_error_metrics(*args, field_names=FIELDS, retunes={JOINT: [(k, gains)]})
+    without = tde_error_metrics(*args, field_names=FIELDS)
+    assert got == with_change[JOINT] and got != without[JOINT]

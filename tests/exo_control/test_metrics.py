@@ -67,3 +67,41 @@ def test_errors_of_the_true_state_when_the_controllers_read_another():
     same = run_metrics(recs, DT, field_names=FIELDS,
                        true_q={j: measured for j in ACTUATED_JOINTS})
     assert same == seen
+
+
+def test_tde_error_after_a_live_gain_change_uses_the_new_gains():
+    import dataclasses
+    gains = MFCGains(alpha=2.0, Kp=1.0, Ki=1.0, sigma1=1.0, sigma2=1.0, phi=1.8, p=5.0, l=3.0,
+                     tau_max=100.0)
+    mfc = MFC(gains, dt=DT)
+    qdot = np.array([0.0, 0.1, 0.3, 0.4, 0.2])
+    tau = np.array([1.0, 2.0, -1.0, 0.0, 5.0])
+    f_hat = np.array([0.0, 0.5, -3.0, 9.9, 0.0])
+    rec = {'a': records([0.0] * 5, [0.0] * 5, tau, f_hat)}
+    # alpha 2 for steps 0-1, then 4 from step 2 on (the last step has no next state)
+    changed = dataclasses.replace(gains, alpha=4.0)
+    got = tde_error_metrics({'a': mfc}, rec, {'a': qdot}, field_names=FIELDS,
+                            retunes={'a': [(2, changed)]})
+    needed = np.array([0.1 - 2 * 1.0, 0.3 - 2 * 2.0, 0.4 - 4 * -1.0, 0.2 - 4 * 0.0])
+    err = (needed - f_hat[:4]) / np.array([2.0, 2.0, 4.0, 4.0])
+    assert got['a'] == pytest.approx({'rms_Nm': np.sqrt(np.mean(err ** 2)),
+                                      'max_Nm': np.abs(err).max()})
+    assert mfc.gains is gains   # the controller that ran is not retuned
+    # no change (or a change to equal gains) is the start gains throughout
+    plain = tde_error_metrics({'a': mfc}, rec, {'a': qdot}, field_names=FIELDS)
+    assert tde_error_metrics({'a': mfc}, rec, {'a': qdot}, field_names=FIELDS,
+                             retunes={'a': [(1, gains)]}) == plain
+    assert got != plain
+    # a change at step 0 applies throughout; one after the last step changes nothing
+    at0 = tde_error_metrics({'a': mfc}, rec, {'a': qdot}, field_names=FIELDS,
+                            retunes={'a': [(0, changed)]})
+    assert at0 == tde_error_metrics({'a': MFC(changed, dt=DT)}, rec, {'a': qdot},
+                                    field_names=FIELDS)
+    assert tde_error_metrics({'a': mfc}, rec, {'a': qdot}, field_names=FIELDS,
+                             retunes={'a': [(9, changed)]}) == plain
+    with pytest.raises(ValueError, match=r'retunes: a: steps \[3, 1\] are not in increasing'):
+        tde_error_metrics({'a': mfc}, rec, {'a': qdot}, field_names=FIELDS,
+                          retunes={'a': [(3, changed), (1, gains)]})
+    with pytest.raises(ValueError, match='gains must be a MFCGains'):
+        tde_error_metrics({'a': mfc}, rec, {'a': qdot}, field_names=FIELDS,
+                          retunes={'a': [(1, object())]})

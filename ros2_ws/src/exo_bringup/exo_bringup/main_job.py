@@ -513,11 +513,16 @@ def main(args=None) -> int:
         true_qdot = {j: run.true_qdot[:n, ALL_JOINTS.index(j)] for j in records}
     elif run is None and scenario.device_path is None:   # the controllers read the truth
         true_qdot = {j: r[:, FIELDS.index('qdot')] for j, r in records.items()}
-    if true_qdot is not None:
+    # a live gain change (ros2 param set) is in the bag: the TDE error takes it from its step
+    retunes = {}
+    if run is not None:
+        from exo_bringup.report import run_retunes
+        retunes = run_retunes(run)
+    if true_qdot is not None and retunes is not None:
         from exo_control.experiment import build_controllers
         from exo_control.metrics import tde_error_metrics
         tde = tde_error_metrics(build_controllers(ns.controller, gains_path=gains_path),
-                                records, true_qdot, field_names=FIELDS)
+                                records, true_qdot, field_names=FIELDS, retunes=retunes)
         for joint, value in tde.items():
             body['joints'][joint]['tde_error'] = value
     # Ts from /gait/mode (GaitMode.switch_time); the gait's log line only if none was seen

@@ -52,7 +52,8 @@ from exo_bringup.figures import AXES, FIGURES, Series, Switch
 from exo_description.model import ACTUATED_JOINTS, ACTUATED_LEG_JOINTS, ALL_JOINTS, SIDES
 from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, controller_state_topic,
                                 CONTROLLER_STATE_TYPE, effort_command_topic, EFFORT_COMMAND_TYPE,
-                                JOINT_STATES_TOPIC, JOINT_STATES_TYPE,
+                                gain_changes_topic, GAIN_CHANGES_TYPE, JOINT_STATES_TOPIC,
+                                JOINT_STATES_TYPE,
                                 LEGACY_CONTROLLER_STATE_TYPE, LEGACY_MODE_TYPE, MODE_TOPIC,
                                 MODE_TYPE, MODES, TRUE_JOINT_STATES_TOPIC, TRUE_JOINT_STATES_TYPE)
 from exo_graph.runtime import quiet_when_stdout_closed
@@ -439,6 +440,10 @@ class Run:
         sample.
     truth_topic : str or None
         Where ``true_q`` came from.
+    gain_changes : dict
+        Joint -> ``[(sample, {parameter: value}), ...]``: the live gain changes the bag records
+        (``/<joint>/gain_changes``), each at the index of the first sample the new gains
+        answered, in sample order (parameter names as the node's: ``gain_kp``).
 
     """
 
@@ -458,6 +463,7 @@ class Run:
     true_q: Optional[np.ndarray] = None
     true_qdot: Optional[np.ndarray] = None
     truth_topic: Optional[str] = None
+    gain_changes: Dict[str, List[Tuple[int, Dict[str, float]]]] = field(default_factory=dict)
 
     @property
     def scenario(self) -> Optional[str]:
@@ -559,6 +565,7 @@ def _read(bag, path, label, quiet, switch_at, transient) -> Run:
     raw = _collect(bag, path, sel, decode, CONTROLLER_STATE_LABEL, width, quiet, notes)
     common, records, dropped, dt, timing = _time_axis(path, sel, raw)
     true_q, true_qdot, truth_topic = _truth(raw, common, notes)
+    gain_changes = _gain_changes(raw.gain_events, common, notes)
     switch, switch_note = _switch_of(sel, raw, common, notes, switch_at, transient)
     if not quiet:
         print(f'{PROG}: {label}: {common.size} samples of {dt * 1e3:.3g} ms, '
@@ -569,7 +576,7 @@ def _read(bag, path, label, quiet, switch_at, transient) -> Run:
                switch=switch, switch_note=switch_note, missing_topics=sel.missing,
                dropped={j: d for j, d in dropped.items() if d}, timing=timing, notes=notes,
                custom_data=dict(bag.custom_data), true_q=true_q, true_qdot=true_qdot,
-               truth_topic=truth_topic)
+               truth_topic=truth_topic, gain_changes=gain_changes)
 
 
 def _select_topics(bag, path, notes: List[str]) -> SimpleNamespace:
@@ -623,8 +630,17 @@ def _select_topics(bag, path, notes: List[str]) -> SimpleNamespace:
         else:
             notes.append(f'{TRUE_JOINT_STATES_TOPIC} has type {truth.type}, not '
                          f'{TRUE_JOINT_STATES_TYPE}: ignored')
+    gain_topic = {}
+    for joint in cs_topic.values():
+        topic = gain_changes_topic(joint)
+        info = topics.get(topic)
+        if info is not None and info.count:
+            if info.type == GAIN_CHANGES_TYPE:
+                gain_topic[topic] = joint
+            else:
+                notes.append(f'{topic} has type {info.type}, not {GAIN_CHANGES_TYPE}: ignored')
     has_mode = MODE_TOPIC in optional
-    wanted = [JOINT_STATES_TOPIC, *cs_topic, *cmd_topic]
+    wanted = [JOINT_STATES_TOPIC, *cs_topic, *cmd_topic, *gain_topic]
     if TRUE_JOINT_STATES_TOPIC in optional:
         wanted.append(TRUE_JOINT_STATES_TOPIC)
     if has_mode:
@@ -633,8 +649,8 @@ def _select_topics(bag, path, notes: List[str]) -> SimpleNamespace:
             wanted.append(CLOCK_TOPIC)
     typed_mode = has_mode and optional[MODE_TOPIC].type == MODE_TYPE
     return SimpleNamespace(cs_topic=cs_topic, typed_cs=typed_cs, cmd_topic=cmd_topic,
-                           missing=missing, has_mode=has_mode, typed_mode=typed_mode,
-                           wanted=wanted,
+                           gain_topic=gain_topic, missing=missing, has_mode=has_mode,
+                           typed_mode=typed_mode, wanted=wanted,
                            counts={t: topics[t].count for t in wanted})
 
 
@@ -691,6 +707,7 @@ def _decode_state(path, m, joint: str):
 def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
              notes: List[str]) -> SimpleNamespace:
     """Every wanted message into arrays (rows, log/publish times, stamps, modes, clock)."""
+    from rcl_interfaces.msg import ParameterType
     counts = sel.counts
     progress = _Progress(path, sum(counts.values()), quiet)
     raw = SimpleNamespace(
@@ -706,7 +723,7 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
         cmd_pub={t: np.empty(counts[t], dtype=np.int64) for t in sel.cmd_topic},
         cmd_stamp={t: np.empty(counts[t], dtype=np.int64) for t in sel.cmd_topic},
         fill=dict.fromkeys(sel.wanted, 0), modes=[], mode_times=[], clock_log=[],
-        clock_stamp=[])
+        clock_stamp=[], gain_events=[])
     names = None
     order = {}   # joint name order of a state topic -> index into it of each of ALL_JOINTS
     n = 0
@@ -760,6 +777,12 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
         elif topic == CLOCK_TOPIC:
             raw.clock_log.append(m.log_time_ns)
             raw.clock_stamp.append(_stamp_ns(decode(m).clock))
+        elif topic in sel.gain_topic:
+            event = decode(m)
+            values = {p.name: p.value.double_value
+                      for p in (*event.new_parameters, *event.changed_parameters)
+                      if p.value.type == ParameterType.PARAMETER_DOUBLE}
+            raw.gain_events.append((sel.gain_topic[topic], _stamp_ns(event.stamp), values))
         raw.fill[topic] = k + 1
         n += 1
         if n >= progress.next:
@@ -768,6 +791,23 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
     k = raw.fill[JOINT_STATES_TOPIC]
     raw.js_log, raw.js_stamp = raw.js_log[:k], raw.js_stamp[:k]
     return raw
+
+
+def _gain_changes(events, common, notes: List[str]) -> Dict[str, list]:
+    """Joint -> ``[(sample, values)]`` of the recorded gain changes at the ``common`` stamps."""
+    at = {int(stamp): k for k, stamp in enumerate(common)}
+    out: Dict[str, list] = {}
+    outside = 0
+    for joint, stamp, values in events:
+        k = at.get(stamp)
+        if k is None:
+            outside += 1
+            continue
+        out.setdefault(joint, []).append((k, values))
+    if outside:
+        notes.append(f'{outside} recorded gain change(s) stamped at no sample of the run: '
+                     'ignored')
+    return {joint: sorted(changes, key=lambda c: c[0]) for joint, changes in sorted(out.items())}
 
 
 def _store_state(arrays, k: int, msg, order: dict) -> None:
@@ -899,6 +939,20 @@ def _series(run: Run, dh) -> Series:
     return Series(run.label, run.t, run.records, ankle, ankle_ref)
 
 
+def _run_gains_path(run: Run, law: str) -> str:
+    """Return a bag's run's gains file: its ``gains_file``, else the scenario's of ``law``."""
+    path = run.custom_data.get('gains_file') or None
+    if path is None:
+        from exo_description.scenario import load_scenario
+        path = load_scenario(run.scenario).gains_path(law)
+    return path
+
+
+def _no_tde_error(run: Run, notes: Optional[List[str]], exc: Exception) -> None:
+    if notes is not None:
+        notes.append(f'{run.label}: no TDE error ({" ".join(str(exc).split())[:160]})')
+
+
 def run_controllers(run: Run, notes: Optional[List[str]] = None):
     """
     Return the controllers of a bag's run (joint -> controller), for its TDE error; or None.
@@ -911,25 +965,59 @@ def run_controllers(run: Run, notes: Optional[List[str]] = None):
     law = run.custom_data.get('controller')
     if not law:
         return None
-    path = run.custom_data.get('gains_file') or None
     try:
-        if path is None:
-            from exo_description.scenario import load_scenario
-            path = load_scenario(run.scenario).gains_path(law)
-        return build_controllers(law, gains_path=path, joints=tuple(run.records))
+        return build_controllers(law, gains_path=_run_gains_path(run, law),
+                                 joints=tuple(run.records))
     except (ValueError, OSError) as exc:
-        if notes is not None:
-            notes.append(f'{run.label}: no TDE error ({" ".join(str(exc).split())[:160]})')
+        _no_tde_error(run, notes, exc)
         return None
 
 
-def bag_metrics(run: Run, tau_max: Mapping[str, float], dh, controllers=None) -> dict:
+def run_retunes(run: Run, notes: Optional[List[str]] = None):
+    """
+    Return the gains of a bag's live gain changes, for its TDE error; or None.
+
+    Joint -> ``[(sample, gains), ...]`` (:func:`exo_control.metrics.tde_error_metrics`'s
+    ``retunes``): each change's gains built as the controller node built them, from the run's
+    gains file with every value set so far (:func:`exo_control.gains.gains_for`). ``{}`` when
+    the run changed no gain; None, with a note, when its gains cannot be rebuilt.
+    """
+    if not run.gain_changes:
+        return {}
+    from exo_control.gains import gains_for, load_gains
+    from exo_control.laws import CONTROLLERS
+    law = run.custom_data.get('controller')
+    try:
+        if law not in CONTROLLERS:
+            raise ValueError(f'the bag names no known controller ({law!r}) for its gain changes')
+        keys = CONTROLLERS[law].gain_parameters()
+        table = load_gains(_run_gains_path(run, law))
+        out = {}
+        for joint, changes in run.gain_changes.items():
+            values: Dict[str, float] = {}
+            out[joint] = []
+            for sample, changed in changes:
+                unknown = sorted(set(changed) - set(keys))
+                if unknown:
+                    raise ValueError(f'{gain_changes_topic(joint)} sets {", ".join(unknown)}: '
+                                     f'not a gain of {law}')
+                values.update({keys[name]: value for name, value in changed.items()})
+                out[joint].append((sample, gains_for(law, joint, table, values)))
+        return out
+    except (ValueError, OSError) as exc:
+        _no_tde_error(run, notes, exc)
+        return None
+
+
+def bag_metrics(run: Run, tau_max: Mapping[str, float], dh, controllers=None,
+                retunes=None) -> dict:
     """
     Return the metrics.json entry of one bag.
 
     Computed through :func:`exo_control.metrics.run_metrics`: of the plant's true state when
     the bag has ``/sim/true_joint_states``; with each joint's ``tde_error`` when the run's
-    ``controllers`` are given (:func:`run_controllers`) and the true state is known.
+    ``controllers`` are given (:func:`run_controllers`) and the true state is known, and, when
+    the run changed gains live, the gains of those changes (``retunes``, :func:`run_retunes`).
     """
     from exo_control.metrics import run_metrics, tde_error_metrics
     sw = run.switch
@@ -941,10 +1029,11 @@ def bag_metrics(run: Run, tau_max: Mapping[str, float], dh, controllers=None) ->
         true_q = {j: run.true_q[:, ALL_JOINTS.index(j)] for j in run.records}
     body = run_metrics(run.records, run.dt, field_names=_field_names(), tau_max=tau_max, dh=dh,
                        split=split, true_q=true_q)
-    if controllers is not None and run.true_qdot is not None:
+    if controllers is not None and run.true_qdot is not None and (
+            retunes is not None or not run.gain_changes):
         tde = tde_error_metrics(controllers, run.records,
                                 {j: run.true_qdot[:, ALL_JOINTS.index(j)] for j in run.records},
-                                field_names=_field_names())
+                                field_names=_field_names(), retunes=retunes)
         for joint, value in tde.items():
             body['joints'][joint]['tde_error'] = value
     return {
@@ -1199,7 +1288,9 @@ def _run(ns) -> int:
                'ankle': 'm'},
            'bags': {}, 'notes': notes}
     for run in runs:
-        doc['bags'][run.label] = bag_metrics(run, tau_max, dh, run_controllers(run, notes))
+        controllers = run_controllers(run, notes)
+        retunes = run_retunes(run, notes) if controllers is not None else None
+        doc['bags'][run.label] = bag_metrics(run, tau_max, dh, controllers, retunes)
         if run.switch is None:
             notes.append(f'{run.label}: {run.switch_note}')
             _say(f'{run.path}: {run.switch_note}')

@@ -19,7 +19,7 @@ encoders; noise), the errors are taken from the true state (``true_q``).
 
 from __future__ import annotations
 
-from typing import Dict, Mapping, Optional, Sequence
+from typing import Dict, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -113,14 +113,17 @@ def foot_metrics(err: np.ndarray) -> Dict[str, list]:
 
 def tde_error_metrics(controllers: Mapping[str, object], records: Mapping[str, np.ndarray],
                       true_qdot: Mapping[str, np.ndarray], *,
-                      field_names: Sequence[str]) -> Dict[str, Optional[Dict[str, float]]]:
+                      field_names: Sequence[str],
+                      retunes: Optional[Mapping[str, Sequence[Tuple[int, object]]]] = None
+                      ) -> Dict[str, Optional[Dict[str, float]]]:
     """
     Return the TDE estimation error per joint, as a torque: rms and max over the run.
 
     For step k, the lumped term the law's model needed (``lumped_term`` of the controller:
     from the true velocities of steps k and k+1 and the torque it chose) minus the estimate
     ``F_hat`` it used, times ``lumped_torque_scale`` (N m per unit). The last step has no next
-    state and is left out.
+    state and is left out. A step after a live gain change (``retunes``) is taken with the
+    gains the law ran with at that step.
 
     Parameters
     ----------
@@ -132,25 +135,44 @@ def tde_error_metrics(controllers: Mapping[str, object], records: Mapping[str, n
         Joint -> the plant's true velocity per step (N,).
     field_names : sequence of str
         Names of the record columns (``exo_control.laws.FIELDS``).
+    retunes : mapping, optional
+        Joint -> ``[(step, gains), ...]`` in increasing step order: from that step on, the law
+        ran with ``gains`` (an instance of its ``gains_type``; a live gain change).
 
     Returns
     -------
     dict
         Joint -> ``{"rms_Nm", "max_Nm"}``, or None for a law without an estimate.
 
+    Raises
+    ------
+    ValueError
+        Retunes out of step order, or gains not of the law's ``gains_type``.
+
     """
     col = {name: i for i, name in enumerate(field_names)}
     out: Dict[str, Optional[Dict[str, float]]] = {}
     for joint, rec in records.items():
         ctrl = controllers[joint]
-        scale = ctrl.lumped_torque_scale()
         rec = np.asarray(rec, dtype=float)
         qdot = np.asarray(true_qdot[joint], dtype=float)[:len(rec)]
-        if scale is None or len(rec) < 2:
+        if ctrl.lumped_torque_scale() is None or len(rec) < 2:
             out[joint] = None
             continue
-        needed = ctrl.lumped_term(qdot[:-1], qdot[1:], rec[:-1, col['tau']])
-        err = (needed - rec[:-1, col['F_hat']]) * scale
+        changes = list((retunes or {}).get(joint, ()))
+        steps = [int(step) for step, _ in changes]
+        if steps != sorted(steps):
+            raise ValueError(f'retunes: {joint}: steps {steps} are not in increasing order')
+        bounds = [0] + [min(max(step, 0), len(rec) - 1) for step in steps] + [len(rec) - 1]
+        # one model per stretch of steps: the controller's own, then one per change (built, so
+        # the controller that ran is not touched)
+        models = [ctrl] + [type(ctrl)(gains, dt=ctrl.dt) for _, gains in changes]
+        parts = []
+        for model, a, b in zip(models, bounds[:-1], bounds[1:]):
+            if b > a:  # steps a .. b-1, each with its next state
+                needed = model.lumped_term(qdot[a:b], qdot[a + 1:b + 1], rec[a:b, col['tau']])
+                parts.append((needed - rec[a:b, col['F_hat']]) * model.lumped_torque_scale())
+        err = np.concatenate(parts)
         out[joint] = {'rms_Nm': float(np.sqrt(np.mean(err * err))),
                       'max_Nm': float(np.max(np.abs(err)))}
     return out
