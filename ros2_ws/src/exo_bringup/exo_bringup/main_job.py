@@ -507,24 +507,21 @@ def main(args=None) -> int:
         errors_of = 'the true state (/sim/true_joint_states)'
     elif run is None and (scenario.device_path is not None):
         errors_of = "the controllers' readings (not recorded: the true state is in the bag)"
-    body = run_metrics(records, 1e-3, field_names=FIELDS, tau_max=tau_max, true_q=true_q)
     true_qdot = None
     if run is not None and run.true_qdot is not None:
         true_qdot = {j: run.true_qdot[:n, ALL_JOINTS.index(j)] for j in records}
     elif run is None and scenario.device_path is None:   # the controllers read the truth
         true_qdot = {j: r[:, FIELDS.index('qdot')] for j, r in records.items()}
     # a live gain change (ros2 param set) is in the bag: the TDE error takes it from its step
-    retunes = {}
+    retunes = controllers = None
     if run is not None:
         from exo_bringup.report import run_retunes
         retunes = run_retunes(run)
-    if true_qdot is not None and retunes is not None:
+    if true_qdot is not None and (run is None or retunes is not None):
         from exo_control.experiment import build_controllers
-        from exo_control.metrics import tde_error_metrics
-        tde = tde_error_metrics(build_controllers(ns.controller, gains_path=gains_path),
-                                records, true_qdot, field_names=FIELDS, retunes=retunes)
-        for joint, value in tde.items():
-            body['joints'][joint]['tde_error'] = value
+        controllers = build_controllers(ns.controller, gains_path=gains_path)
+    body = run_metrics(records, 1e-3, field_names=FIELDS, tau_max=tau_max, true_q=true_q,
+                       true_qdot=true_qdot, controllers=controllers, retunes=retunes)
     # Ts from /gait/mode (GaitMode.switch_time); the gait's log line only if none was seen
     switch = result.switch_time if result.switch_time is not None else \
         switch_time_from_log(log_path)

@@ -1019,7 +1019,7 @@ def bag_metrics(run: Run, tau_max: Mapping[str, float], dh, controllers=None,
     ``controllers`` are given (:func:`run_controllers`) and the true state is known, and, when
     the run changed gains live, the gains of those changes (``retunes``, :func:`run_retunes`).
     """
-    from exo_control.metrics import run_metrics, tde_error_metrics
+    from exo_control.metrics import run_metrics
     sw = run.switch
     # samples before the switch (slow mode); the whole run when the switch is unknown
     split = (int(np.count_nonzero(run.t < sw.time_s)) if sw is not None
@@ -1027,15 +1027,12 @@ def bag_metrics(run: Run, tau_max: Mapping[str, float], dh, controllers=None,
     true_q = None
     if run.truth_topic == TRUE_JOINT_STATES_TOPIC:
         true_q = {j: run.true_q[:, ALL_JOINTS.index(j)] for j in run.records}
+    true_qdot = None
+    if run.true_qdot is not None and (retunes is not None or not run.gain_changes):
+        true_qdot = {j: run.true_qdot[:, ALL_JOINTS.index(j)] for j in run.records}
     body = run_metrics(run.records, run.dt, field_names=_field_names(), tau_max=tau_max, dh=dh,
-                       split=split, true_q=true_q)
-    if controllers is not None and run.true_qdot is not None and (
-            retunes is not None or not run.gain_changes):
-        tde = tde_error_metrics(controllers, run.records,
-                                {j: run.true_qdot[:, ALL_JOINTS.index(j)] for j in run.records},
-                                field_names=_field_names(), retunes=retunes)
-        for joint, value in tde.items():
-            body['joints'][joint]['tde_error'] = value
+                       split=split, true_q=true_q, true_qdot=true_qdot,
+                       controllers=controllers, retunes=retunes)
     return {
         'label': run.label,
         'scenario': run.scenario,

@@ -309,19 +309,15 @@ class _BagEmitter:
 def compute_metrics(exp: Experiment, records) -> dict:
     """Compute the run's metrics.json content."""
     from exo_control.laws import FIELDS
-    from exo_control.metrics import run_metrics, tde_error_metrics
+    from exo_control.metrics import run_metrics
     tau_max = {j: c.gains.tau_max for j, c in exp.controllers.items()}
     split = exp.steps if exp.switch_at is None else min(
         exp.steps, int(math.ceil(exp.switch_at / exp.dt - 1e-9)))
     column = {j: ALL_JOINTS.index(j) for j in records}
     true_q = {j: exp.true_q[:, i] for j, i in column.items()} if exp.rig.emulated else None
     body = run_metrics(records, exp.dt, field_names=FIELDS, tau_max=tau_max, split=split,
-                       true_q=true_q)
-    tde = tde_error_metrics(exp.controllers, records,
-                            {j: exp.true_qdot[:, i] for j, i in column.items()},
-                            field_names=FIELDS)
-    for joint, value in tde.items():
-        body['joints'][joint]['tde_error'] = value
+                       true_q=true_q, controllers=exp.controllers,
+                       true_qdot={j: exp.true_qdot[:, i] for j, i in column.items()})
     wall = getattr(exp, 'wall_s', float('nan'))
     return {
         'controller': exp.controller,

@@ -182,7 +182,10 @@ def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
                 field_names: Sequence[str],
                 tau_max: Optional[Mapping[str, float]] = None, dh=None,
                 split: Optional[int] = None,
-                true_q: Optional[Mapping[str, np.ndarray]] = None) -> dict:
+                true_q: Optional[Mapping[str, np.ndarray]] = None,
+                true_qdot: Optional[Mapping[str, np.ndarray]] = None,
+                controllers: Optional[Mapping[str, object]] = None,
+                retunes: Optional[Mapping[str, Sequence[Tuple[int, object]]]] = None) -> dict:
     """
     Joint and foot metrics of a whole run.
 
@@ -204,6 +207,10 @@ def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
         Joint -> the plant's true angle per step. When the controllers read something else
         (a device's encoders, delayed; noise), the errors are those of the true state:
         ``q_d - q_true``, and the feet from ``FK(q_true)``. Default: the recorded ``q``.
+    true_qdot, controllers, retunes : mapping, optional
+        The plant's true velocity per step and the controllers that ran (and their live gain
+        changes): given both ``true_qdot`` and ``controllers``, each joint gets its
+        ``tde_error`` (:func:`tde_error_metrics`).
 
     Returns
     -------
@@ -225,6 +232,11 @@ def run_metrics(records: Mapping[str, np.ndarray], dt: float, *,
         limit = None if tau_max is None else tau_max.get(joint)
         e = rec[:, col['e']] if true_q is None else rec[:, col['q_d']] - angle(joint)
         joints[joint] = joint_metrics(e, rec[:, col['tau']], dt, limit, split)
+    if true_qdot is not None and controllers is not None:
+        tde = tde_error_metrics(controllers, records, true_qdot, field_names=field_names,
+                                retunes=retunes)
+        for joint, value in tde.items():
+            joints[joint]['tde_error'] = value
     feet = {}
     dh = dh if dh is not None else load_dh()
     for side in SIDES:
