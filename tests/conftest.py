@@ -76,10 +76,35 @@ def next_domain_id() -> int:
                        f'{_DOMAIN_LOCKS})')
 
 
+def next_domain_block(n: int) -> int:
+    """
+    The first of ``n`` consecutive ROS domains, all claimed as :func:`next_domain_id` claims one.
+
+    For a tool that puts its own graphs on the domains after ``ROS_DOMAIN_ID`` (the study:
+    ``ROS_DOMAIN_ID + 1``, ``+ 2``, ...). A block with a domain another session holds is skipped.
+    """
+    if not 1 <= n <= _DOMAINS_HELD:
+        raise ValueError(f'a block of {n} domains: expected 1..{_DOMAINS_HELD}')
+    for _ in range(_DOMAIN_SPAN):
+        first = _DOMAIN_BASE + next(_domains) % (_DOMAIN_SPAN - n + 1)
+        if all(_claim(d) for d in range(first, first + n)):
+            return first
+    raise RuntimeError(f'no {n} consecutive ROS_DOMAIN_IDs free in {_DOMAIN_BASE}..'
+                       f'{_DOMAIN_BASE + _DOMAIN_SPAN - 1} (locks in {_DOMAIN_LOCKS})')
+
+
 @pytest.fixture
 def ros_domain_id(monkeypatch):
     """Give the test (and every process it starts) a ROS domain of its own."""
     domain = next_domain_id()
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
+    return domain
+
+
+@pytest.fixture
+def ros_domain_block(monkeypatch):
+    """The test's ROS domain (in ``ROS_DOMAIN_ID``), with the next two claimed for it too."""
+    domain = next_domain_block(3)
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
     return domain
 

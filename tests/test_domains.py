@@ -41,3 +41,24 @@ def test_a_domain_held_by_another_session_is_never_handed_out(allocator):
         other.stdin.close()
         other.wait(timeout=30)
     assert allocator._claim(theirs)  # the other session is gone: free again
+
+
+def test_a_block_of_domains_is_consecutive_and_skips_a_held_one(allocator):
+    base, span = allocator._DOMAIN_BASE, allocator._DOMAIN_SPAN
+    theirs = next(d for d in range(base + 2, base + span) if d not in allocator._held)
+    lock = f'{allocator._DOMAIN_LOCKS}/{theirs}.lock'
+    os.makedirs(allocator._DOMAIN_LOCKS, exist_ok=True)
+    other = subprocess.Popen([sys.executable, '-c', HOLD, lock], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        assert other.stdout.readline().strip() == 'held'
+        for _ in range(span):  # every start the allocator can take, once round
+            first = allocator.next_domain_block(3)
+            block = set(range(first, first + 3))
+            assert theirs not in block and block <= set(range(base, base + span))
+            assert block <= set(allocator._held)  # all three claimed by this session
+    finally:
+        other.stdin.close()
+        other.wait(timeout=30)
+    with pytest.raises(ValueError, match='a block of 0 domains'):
+        allocator.next_domain_block(0)

@@ -408,7 +408,7 @@ def test_bag_gaps_names_the_short_topics(tmp_path):
 
 
 def test_run_task_retries_an_incomplete_bag_and_records_its_domain(monkeypatch, tmp_path,
-                                                                   ros_domain_id):
+                                                                   ros_domain_block):
     from exo_bringup.main_job import GraphRun
     calls = []
 
@@ -421,7 +421,7 @@ def test_run_task_retries_an_incomplete_bag_and_records_its_domain(monkeypatch, 
         return GraphRun(code=0, wall_s=3.0, intention_sent_at=0.3, log_path=Path(log_path))
 
     monkeypatch.setattr(study_run, 'run_graph', fake_graph)
-    domain = (ros_domain_id + 50) % 233
+    domain = ros_domain_block + 1  # the run's own domain, not the test's
     payload = {'label': 'x', 'head': 'run 1/1 x', 'run_dir': str(tmp_path / 'x'),
                'cmd': ['ros2', 'launch'], 'duration': 0.6, 'intention_at': 0.3,
                'domain': domain, 'settings': {'spec': {'label': 'x'}}}
@@ -579,7 +579,8 @@ def test_sweep_runs_once_renders_and_is_kept_on_resume(monkeypatch, tmp_path, ca
 
 @pytest.mark.slow
 @pytest.mark.integration
-def test_quick_study_through_ray_on_distinct_domains(tmp_path, ros_domain_id):
+def test_quick_study_through_ray_on_distinct_domains(tmp_path, ros_domain_block):
+    ros_domain_id = ros_domain_block  # the study's runs go on the next two, claimed too
     out, docs = tmp_path / 'out', tmp_path / 'docs'
     labels = ['rehab_table3_mfc', 'rehab_table3_mfanftsmc']
     code, output = _run_study(['--scenarios', 'rehab', '--gain-sets', 'table3', '--controllers',
