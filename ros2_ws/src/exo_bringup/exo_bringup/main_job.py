@@ -232,8 +232,11 @@ class _Observer:
 
     Step 0 is held (the simulator's ``wait_for`` needs this node's ``/joint_states``
     subscription) until the intention can be delivered (``/gait/intention`` is volatile: the
-    gait node, and the recorder, must be matched before it is published) and the recorder has
-    subscribed to the topics the report needs.
+    gait node, and the recorder, must be matched before it is published), the recorder has
+    subscribed to the topics the report needs and, when collecting, each of this node's
+    controller-state readers has matched its controller's writer. (A reader shown in the graph
+    is not yet matched: once, under load, one of the ten matched only after the controllers
+    had gone, and the run had none of that joint's states.)
 
     No executor spins the node: :meth:`follow` takes the newest ``/clock`` (raw, keep last 1)
     and, when collecting, the queued controller states (raw, decoded here) every
@@ -286,7 +289,7 @@ class _Observer:
         self.recorder = recorder
         self.needed = recorded_topics() if recorder else []
         self.readers = (1 + (1 if recorder else 0)) if intention_at is not None else 0
-        self.held = bool(self.needed or self.readers)
+        self.held = bool(self.needed or self.readers or self._states)
         self.sent_at: Optional[float] = None
         self._start_sub = None
         self.wall0: Optional[float] = None
@@ -323,6 +326,7 @@ class _Observer:
     def _ready_to_start(self) -> bool:
         node = self.node
         return self.intention.get_subscription_count() >= self.readers and all(
+            sub.get_publisher_count() >= 1 for _, sub in self._states) and all(
             any(i.node_name == self.recorder for i in node.get_subscriptions_info_by_topic(t))
             for t in self.needed)
 
