@@ -111,17 +111,18 @@ class Observer:
 
     def sim_time(self, topic='/clock'):
         """The newest ``/clock`` this observer recorded (s), -1.0 before the first."""
-        clocks = self.get(topic)
-        return clocks[-1].clock.sec + clocks[-1].clock.nanosec * 1e-9 if clocks else -1.0
+        ns = self.sim_time_ns(topic)
+        return ns / 1e9 if ns >= 0 else -1.0
 
     def sim_time_ns(self, topic='/clock'):
         """The newest ``/clock`` this observer recorded, in integer ns (-1 before the first).
 
-        Exact, for comparing with times the nodes log: ``sim_time()``'s float sum can be one
-        ulp above the millisecond it stands for (1.9300000000000002 for 1.930 s).
+        Exact, for comparing with times the nodes log (whole ms): a float time can be one ulp
+        off the millisecond it stands for (``sec + nanosec * 1e-9`` gave 1.9300000000000002).
         """
+        from exo_graph.stamps import stamp_ns_of
         clocks = self.get(topic)
-        return clocks[-1].clock.sec * 10**9 + clocks[-1].clock.nanosec if clocks else -1
+        return stamp_ns_of(clocks[-1].clock) if clocks else -1
 
     def get(self, topic):
         with self.lock:

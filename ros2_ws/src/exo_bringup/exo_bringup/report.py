@@ -57,6 +57,7 @@ from exo_graph.contract import (CLOCK_TOPIC, CLOCK_TYPE, controller_state_topic,
                                 LEGACY_CONTROLLER_STATE_TYPE, LEGACY_MODE_TYPE, MODE_TOPIC,
                                 MODE_TYPE, MODES, TRUE_JOINT_STATES_TOPIC, TRUE_JOINT_STATES_TYPE)
 from exo_graph.runtime import quiet_when_stdout_closed
+from exo_graph.stamps import stamp_ns_of
 
 __all__ = ['ReportError', 'Run', 'main', 'parse_bag_arg', 'default_label', 'parse_zoom',
            'pair_stamps', 'stamps_from_log', 'align', 'switch_from_modes',
@@ -476,10 +477,6 @@ class Run:
         return self.stamps / 1e9
 
 
-def _stamp_ns(stamp) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
 def _check_names(path: str, names: Tuple[str, ...]) -> None:
     missing = [j for j in ALL_JOINTS if j not in names]
     if missing:
@@ -751,7 +748,7 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
             msg = decode(m)
             _check_room(path, topic, k, raw.cmd_pub[topic])
             raw.cmd_pub[topic][k] = m.publish_time_ns
-            raw.cmd_stamp[topic][k] = _stamp_ns(msg.header.stamp)
+            raw.cmd_stamp[topic][k] = stamp_ns_of(msg.header.stamp)
         elif topic == JOINT_STATES_TOPIC:
             msg = decode(m)
             got = tuple(msg.name)
@@ -762,7 +759,7 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
                 names = got
             _check_room(path, topic, k, raw.js_log)
             raw.js_log[k] = m.log_time_ns
-            raw.js_stamp[k] = _stamp_ns(msg.header.stamp)
+            raw.js_stamp[k] = stamp_ns_of(msg.header.stamp)
             _store_state(raw.states[topic], k, msg, order)
         elif topic == TRUE_JOINT_STATES_TOPIC:
             msg = decode(m)
@@ -776,13 +773,13 @@ def _collect(bag, path, sel, decode, label: str, width: int, quiet: bool,
             raw.modes.append((m.log_time_ns, decode(m).data.strip().lower()))
         elif topic == CLOCK_TOPIC:
             raw.clock_log.append(m.log_time_ns)
-            raw.clock_stamp.append(_stamp_ns(decode(m).clock))
+            raw.clock_stamp.append(stamp_ns_of(decode(m).clock))
         elif topic in sel.gain_topic:
             event = decode(m)
             values = {p.name: p.value.double_value
                       for p in (*event.new_parameters, *event.changed_parameters)
                       if p.value.type == ParameterType.PARAMETER_DOUBLE}
-            raw.gain_events.append((sel.gain_topic[topic], _stamp_ns(event.stamp), values))
+            raw.gain_events.append((sel.gain_topic[topic], stamp_ns_of(event.stamp), values))
         raw.fill[topic] = k + 1
         n += 1
         if n >= progress.next:
@@ -817,7 +814,7 @@ def _store_state(arrays, k: int, msg, order: dict) -> None:
     if index is None:
         index = order[names] = [names.index(j) if j in names else -1 for j in ALL_JOINTS]
     stamps, q, qdot = arrays
-    stamps[k] = _stamp_ns(msg.header.stamp)
+    stamps[k] = stamp_ns_of(msg.header.stamp)
     pos, vel = msg.position, msg.velocity
     q[k] = [pos[i] if 0 <= i < len(pos) else math.nan for i in index]
     qdot[k] = [vel[i] if 0 <= i < len(vel) else math.nan for i in index]
