@@ -520,7 +520,10 @@ def main(args=None) -> int:
     retunes = controllers = None
     if run is not None:
         from exo_bringup.report import run_retunes
-        retunes = run_retunes(run)
+        notes: list = []
+        retunes = run_retunes(run, notes)
+        for note in notes:  # the gains of a change cannot be rebuilt: no TDE error, said so
+            print(f'main_job: warning: {note}', file=sys.stderr)
     if true_qdot is not None and (run is None or retunes is not None):
         from exo_control.experiment import build_controllers
         controllers = build_controllers(ns.controller, gains_path=gains_path)
