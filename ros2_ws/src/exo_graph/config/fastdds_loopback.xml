@@ -25,25 +25,6 @@
         </interfaceWhiteList>
       </transport_descriptor>
     </transport_descriptors>
-    <!--
-      rmw_fastrtps's own reader of the node-to-endpoint map (ParticipantEntitiesInfo on the
-      keyless topic ros_discovery_info). When rmw_fastrtps asks for KEEP_LAST depth 1
-      (ros2/rmw_fastrtps#792), one sample is kept for all writers together: when another process's
-      update lands before the listener takes it, the earlier one is dropped. That process's
-      publishers then stay "of no known node" until it changes its entities again. The
-      simulator's start-up waited 60 s for such a controller in 1 of about 10 CI runs. Depth 100
-      keeps them; rmw_fastrtps keeps a profile's depth when it is above the one it asks for, and
-      100 is within Fast DDS's default 400 samples per instance. With KEEP_ALL (newer
-      rmw_fastrtps) it changes nothing.
-    -->
-    <data_reader profile_name="ros_discovery_info">
-      <topic>
-        <historyQos>
-          <kind>KEEP_LAST</kind>
-          <depth>100</depth>
-        </historyQos>
-      </topic>
-    </data_reader>
     <participant profile_name="exo_loopback" is_default_profile="true">
       <rtps>
         <userTransports>
