@@ -96,3 +96,52 @@ def test_whole_process_reaches_every_thread():
                 os.sched_setaffinity(int(tid), before)
             except ProcessLookupError:
                 pass
+
+
+def test_receive_threads_are_the_named_shared_memory_receivers(tmp_path):
+    for tid, name in ((11, 'python'), (12, 'dds.shm.7413'), (13, 'dds.shm.wdog'),
+                      (14, 'dds.udp.7412'), (15, 'dds.shm.26661')):
+        (tmp_path / str(tid)).mkdir()
+        (tmp_path / str(tid) / 'comm').write_text(name + '\n', encoding='utf-8')
+    (tmp_path / '16').mkdir()                      # ended before its name could be read
+    assert realtime.receive_threads(str(tmp_path)) == [12, 15]
+    assert realtime.receive_threads(str(tmp_path / 'missing')) == []
+
+
+def _named_thread(name):
+    """Start a thread whose kernel name is ``name``; return (thread id, stop event)."""
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+    ready, stop, out = threading.Event(), threading.Event(), {}
+
+    def body():
+        libc.prctl(15, ctypes.c_char_p(name.encode()), 0, 0, 0)  # PR_SET_NAME
+        out['tid'] = threading.get_native_id()
+        ready.set()
+        stop.wait(10)
+    t = threading.Thread(target=body, daemon=True)
+    t.start()
+    ready.wait(10)
+    return out['tid'], stop
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason='SCHED_FIFO needs root or CAP_SYS_NICE')
+def test_receive_priority_reaches_only_the_receive_threads():
+    receiver, stop_r = _named_thread('dds.shm.65001')
+    watchdog, stop_w = _named_thread('dds.shm.wdog')
+    try:
+        settings = realtime.apply(receive_priority=3)
+        assert [s.ok for s in settings] == [True]
+        assert 'SCHED_FIFO priority 3 for the' in settings[0].text
+        assert os.sched_getscheduler(receiver) == os.SCHED_FIFO
+        assert os.sched_getparam(receiver).sched_priority == 3
+        assert os.sched_getscheduler(watchdog) == os.SCHED_OTHER
+        assert os.sched_getscheduler(0) == os.SCHED_OTHER   # the caller is left alone
+    finally:
+        for tid in realtime.receive_threads():  # this process's own DDS threads too, if any
+            try:
+                os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+            except ProcessLookupError:
+                pass
+        stop_r.set()
+        stop_w.set()

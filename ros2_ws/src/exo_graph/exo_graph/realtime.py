@@ -12,6 +12,12 @@ permits it (root, or CAP_SYS_NICE / CAP_IPC_LOCK and RLIMIT_MEMLOCK):
   simulator and the controllers run on different cores;
 * with ``whole_process``, both for every thread the process already has (rclpy's and Fast DDS's
   threads, which deliver the messages) and so for the threads they start;
+* with ``receive_priority``, SCHED_FIFO (and the same CPUs) for the process's Fast DDS
+  shared-memory receive threads only (``dds.shm.<port>``, which take a sample off the
+  transport and wake the executor): a process whose executor thread is SCHED_FIFO but whose
+  receive thread is not gets its input only when the CPU has nothing else to run, so a busy
+  ordinary thread on the same CPU (a recorder compressing a chunk) delays every input by
+  milliseconds;
 * a short interpreter switch interval (``sys.setswitchinterval``): a thread waiting for the GIL
   asks for it after this long (default 5 ms, as long as five steps);
 * ``mlockall(MCL_CURRENT | MCL_FUTURE)`` for the process, so that no page fault stalls a step;
@@ -31,9 +37,13 @@ import os
 import sys
 from typing import List, NamedTuple, Optional, Sequence
 
-__all__ = ['Setting', 'apply', 'GcPaused']
+__all__ = ['Setting', 'apply', 'GcPaused', 'receive_threads', 'RECEIVE_THREAD_PREFIX']
 
 _MCL_CURRENT, _MCL_FUTURE = 1, 2
+#: Name prefix of Fast DDS's shared-memory receive threads (``dds.shm.<port>``; Fast DDS 2.14
+#: names its threads, ``dds.shm.wdog`` is the segments' watchdog, not a receiver).
+RECEIVE_THREAD_PREFIX = 'dds.shm.'
+_NOT_RECEIVERS = ('dds.shm.wdog',)
 
 
 class Setting(NamedTuple):
@@ -50,6 +60,62 @@ def _threads(whole_process: bool) -> List[int]:
         return [int(t) for t in os.listdir('/proc/self/task')]
     except OSError:
         return [0]
+
+
+def receive_threads(task_dir: str = '/proc/self/task') -> List[int]:
+    """
+    Return the thread ids of this process's Fast DDS shared-memory receive threads.
+
+    Parameters
+    ----------
+    task_dir : str
+        The process's task folder (``/proc/<pid>/task``; default this process).
+
+    Returns
+    -------
+    list of int
+        Ids of the threads named ``dds.shm.<port>`` (not the watchdog), in id order; empty
+        where the names cannot be read.
+
+    """
+    out = []
+    try:
+        tids = sorted(int(t) for t in os.listdir(task_dir))
+    except OSError:
+        return out
+    for tid in tids:
+        try:
+            with open(os.path.join(task_dir, str(tid), 'comm'), encoding='utf-8') as stream:
+                name = stream.read().strip()
+        except OSError:
+            continue  # the thread ended meanwhile
+        if name.startswith(RECEIVE_THREAD_PREFIX) and name not in _NOT_RECEIVERS:
+            out.append(tid)
+    return out
+
+
+def _receivers(priority: int, cpus: Optional[Sequence[int]]) -> Setting:
+    tids = receive_threads()
+    if not tids:
+        return Setting(False, 'no Fast DDS shared-memory receive thread (dds.shm.*) found: '
+                              'their scheduling is left alone')
+    try:
+        wanted = None
+        if cpus:
+            wanted = {c for c in cpus if c in _allowed_cpus()} or None
+        for tid in tids:
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+                if wanted:
+                    os.sched_setaffinity(tid, wanted)
+            except ProcessLookupError:
+                pass
+    except (OSError, AttributeError) as exc:
+        return Setting(False, f'SCHED_FIFO priority {priority} for the DDS receive threads not '
+                              f'permitted ({exc}): they run with the default scheduler')
+    where = f' on CPU {",".join(str(c) for c in sorted(wanted))}' if wanted else ''
+    return Setting(True, f'SCHED_FIFO priority {priority}{where} for the {len(tids)} DDS '
+                         'shared-memory receive thread(s)')
 
 
 def _who(whole_process: bool) -> str:
@@ -126,7 +192,8 @@ def _lock_memory() -> Setting:
 
 def apply(*, priority: int = 0, cpus: Optional[Sequence[int]] = None,
           lock_memory: bool = False, whole_process: bool = False,
-          switch_interval: Optional[float] = None) -> List[Setting]:
+          switch_interval: Optional[float] = None,
+          receive_priority: int = 0) -> List[Setting]:
     """
     Apply the realtime settings to the calling thread (and, for memory, the process).
 
@@ -143,6 +210,10 @@ def apply(*, priority: int = 0, cpus: Optional[Sequence[int]] = None,
         calling one (threads started later inherit them from the thread that starts them).
     switch_interval : float, optional
         The interpreter's thread switch interval (s); None leaves it alone.
+    receive_priority : int
+        SCHED_FIFO priority (1..99) of the process's Fast DDS shared-memory receive threads,
+        pinned to ``cpus`` (when given); 0 leaves them alone. Ask once the process's DDS
+        participant exists (its first node): the threads are started with it.
 
     Returns
     -------
@@ -157,6 +228,8 @@ def apply(*, priority: int = 0, cpus: Optional[Sequence[int]] = None,
         out.append(_affinity([int(c) for c in cpus], whole_process))
     if lock_memory:
         out.append(_lock_memory())
+    if receive_priority:
+        out.append(_receivers(int(receive_priority), cpus))
     if switch_interval is not None:
         sys.setswitchinterval(switch_interval)
         out.append(Setting(True, f'interpreter switch interval {switch_interval * 1e6:g} us'))

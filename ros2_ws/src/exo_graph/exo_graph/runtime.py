@@ -69,7 +69,8 @@ def declare_scenario(node, what: str):
 
 
 def declare_realtime(node, *, priority: int, cpus: Sequence[int], what: str,
-                     lock_memory: Optional[bool] = None) -> dict:
+                     lock_memory: Optional[bool] = None,
+                     receive_priority: Optional[int] = None) -> dict:
     """
     Declare a node's realtime-mode parameters and return them as keywords of realtime.apply.
 
@@ -86,11 +87,15 @@ def declare_realtime(node, *, priority: int, cpus: Sequence[int], what: str,
         What the settings apply to (``'the stepping thread'``), for the descriptions.
     lock_memory : bool, optional
         Default of ``lock_memory``; None: no such parameter.
+    receive_priority : int, optional
+        Default of ``rt_receive_priority``, the SCHED_FIFO priority of the process's DDS
+        shared-memory receive threads (0: none); None: no such parameter.
 
     Returns
     -------
     dict
-        ``priority``, ``cpus`` (and ``lock_memory``), for :func:`exo_graph.realtime.apply`.
+        ``priority``, ``cpus`` (and ``lock_memory``, ``receive_priority``), for
+        :func:`exo_graph.realtime.apply`.
 
     Raises
     ------
@@ -111,6 +116,14 @@ def declare_realtime(node, *, priority: int, cpus: Sequence[int], what: str,
         node.declare_parameter('lock_memory', bool(lock_memory), ParameterDescriptor(
             description='realtime mode: lock the process memory (mlockall)'))
         out['lock_memory'] = bool(node.get_parameter('lock_memory').value)
+    if receive_priority is not None:
+        node.declare_parameter('rt_receive_priority', int(receive_priority), ParameterDescriptor(
+            description='realtime mode: SCHED_FIFO priority of the DDS shared-memory receive '
+                        f'threads that deliver the input (on the CPUs of {what}; 0: none)'))
+        out['receive_priority'] = int(node.get_parameter('rt_receive_priority').value)
+        if not 0 <= out['receive_priority'] <= 99:
+            raise ValueError(f'parameter rt_receive_priority: expected 0..99, got '
+                             f'{out["receive_priority"]}')
     return out
 
 
