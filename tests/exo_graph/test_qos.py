@@ -13,6 +13,32 @@ def test_realtime_profiles_are_best_effort_keep_last_one():
         assert profile.durability == DurabilityPolicy.VOLATILE
 
 
+def test_realtime_writers_keep_a_deeper_history_of_the_same_best_effort_kind():
+    """Compatible with the keep-last-1 readers (depth does not enter matching); deep enough
+    that a late reader's sample is still valid in the writer's shared-memory segment."""
+    for profile in (qos.JOINT_STATES_REALTIME_WRITER_QOS, qos.EFFORT_COMMAND_REALTIME_WRITER_QOS):
+        assert profile.reliability == ReliabilityPolicy.BEST_EFFORT
+        assert profile.history == HistoryPolicy.KEEP_LAST
+        assert profile.depth == qos.REALTIME_WRITER_DEPTH > 1
+        assert profile.durability == DurabilityPolicy.VOLATILE
+    assert qos.joint_states_writer_qos('realtime') is qos.JOINT_STATES_REALTIME_WRITER_QOS
+    assert qos.effort_command_writer_qos('realtime') is qos.EFFORT_COMMAND_REALTIME_WRITER_QOS
+    # lockstep: one profile for writer and readers, as before
+    assert qos.joint_states_writer_qos('lockstep') is qos.JOINT_STATES_QOS
+    assert qos.effort_command_writer_qos('lockstep') is qos.EFFORT_COMMAND_QOS
+    with pytest.raises(ValueError, match="parameter mode: 'x' is not one of"):
+        qos.effort_command_writer_qos('x')
+
+
+def test_realtime_controller_state_is_best_effort_so_no_reader_makes_the_controllers_resend():
+    profile = qos.controller_state_qos('realtime')
+    assert profile is qos.CONTROLLER_STATE_REALTIME_QOS
+    assert profile.reliability == ReliabilityPolicy.BEST_EFFORT
+    assert profile.depth == qos.REALTIME_WRITER_DEPTH
+    assert qos.controller_state_qos('lockstep') is qos.CONTROLLER_STATE_QOS
+    assert qos.CONTROLLER_STATE_QOS.reliability == ReliabilityPolicy.RELIABLE
+
+
 def test_lockstep_profiles_are_unchanged():
     for profile in (qos.JOINT_STATES_QOS, qos.EFFORT_COMMAND_QOS):
         assert profile.reliability == ReliabilityPolicy.RELIABLE

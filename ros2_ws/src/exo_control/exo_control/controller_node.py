@@ -26,8 +26,12 @@ conversion taken out):
 ``mode`` (``lockstep`` | ``realtime``, as the simulator's) chooses the QoS of ``/joint_states``
 and the commands (:func:`exo_graph.qos.joint_states_qos`): in realtime, best effort keep-last 1
 (the newest sample wins), and the process's executor thread asks for ``rt_priority``
-(SCHED_FIFO), ``cpus`` (affinity) and ``lock_memory`` (:mod:`exo_graph.realtime`; a warning
-where not permitted), with the garbage collector disabled.
+(SCHED_FIFO 80), ``cpus`` (affinity) and ``lock_memory`` (:mod:`exo_graph.realtime`; a warning
+where not permitted), with the garbage collector disabled; its Fast DDS shared-memory receive
+threads, which take each state off the transport and wake the executor, run at SCHED_FIFO
+``rt_receive_priority`` (82) on the same CPUs: at the default scheduler they waited behind
+every ordinary thread of the machine (a recorder compressing a chunk), and on the AMD EPYC
+machine 15-17 % of the commands were two or more steps old.
 
 Parameters come from the law's declaration: ``gain_<key>`` (lower-cased) for every key of the
 law's gains (:meth:`exo_control.laws.JointController.gain_parameters`, i.e. its ``gains_type``
@@ -180,10 +184,10 @@ class JointControllerNode(Node):
         self._record_cmd = b''
         self._state_codec = ControllerStateCodec(joint)
         self.cmd_pub = self.create_publisher(JointState, contract.effort_command_topic(joint),
-                                             graph_qos.effort_command_qos(mode))
+                                             graph_qos.effort_command_writer_qos(mode))
         self.state_pub = self.create_publisher(ControllerState,
                                                contract.controller_state_topic(joint),
-                                               graph_qos.CONTROLLER_STATE_QOS)
+                                               graph_qos.controller_state_qos(mode))
         self.gain_pub = self.create_publisher(ParameterEvent, contract.gain_changes_topic(joint),
                                               graph_qos.GAIN_CHANGES_QOS)
         self._states_always = mode == 'lockstep'
@@ -562,7 +566,7 @@ def _bootstrap_parameters(args, overrides):
             description="the simulator's stepping mode: lockstep | realtime (QoS and, in "
                         'realtime, the scheduling below)'))
         rt = declare_realtime(boot, priority=80, cpus=[1], lock_memory=True,
-                              what='the executor thread')
+                              what='the executor thread', receive_priority=82)
         boot.declare_parameter('state_margin', 0.1, ParameterDescriptor(
             description='rad beyond the joint range (URDF hard stops) a measured q is refused'))
         # 4: the plant reaches 2.6x the documented ankle speed under Table 3's unstable gains on

@@ -29,9 +29,12 @@ The gait node: look-ahead reference chunks on /gait/reference, the intention-dri
   so a slow node never works through a backlog), raw (:func:`exo_graph.codecs.decode_clock`;
   a sample that does not decode is ignored with a throttled warning), and needs no
   ``use_sim_time`` (default false: no time-source subscription beside its own).
-  ``mode:=realtime`` also asks for ``rt_priority`` (SCHED_FIFO 85, above the controllers) and
+  ``mode:=realtime`` also asks for ``rt_priority`` (SCHED_FIFO 75, below the controllers) and
   ``cpus`` ([1], beside the controllers) for its executor thread: the reference generator is
-  part of the 1 kHz loop, and a starved one lets the reference run out.
+  part of the 1 kHz loop, and a starved one lets the reference run out, but its chunks are due
+  40-60 ms after it computes them, while the controllers' commands are due within the step;
+  above the controllers (85, before), each chunk's computation (1.8 ms on the AMD EPYC
+  machine) preempted them and made a run of commands one or two steps old every 20 ms.
 """
 
 from __future__ import annotations
@@ -83,7 +86,7 @@ class GaitNode(Node):
         self.declare_parameter('mode', 'lockstep', d(
             description="the simulator's stepping mode: lockstep | realtime (in realtime the "
                         'process asks for rt_priority and cpus)'))
-        self.rt = declare_realtime(self, priority=85, cpus=[1], what='the executor thread')
+        self.rt = declare_realtime(self, priority=75, cpus=[1], what='the executor thread')
         self.stepping_mode = self.get_parameter('mode').value
         graph_qos.joint_states_qos(self.stepping_mode)  # a bad mode: one line, exit 2
         self.chunk_steps = int(self.get_parameter('chunk_steps').value)

@@ -75,6 +75,34 @@ _LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 JOINT_STATES_REALTIME_QOS = _LATEST
 #: /<joint>/effort_command in realtime mode: best effort, keep last 1.
 EFFORT_COMMAND_REALTIME_QOS = _LATEST
+# The realtime *writers* of those topics keep a deeper history than their loop readers. A
+# best-effort writer never resends, so its depth queues nothing for a reader (each reader's own
+# keep-last 1 still makes the newest sample win); what the depth does is keep a sample's
+# shared-memory buffer valid until that many newer ones are written. With depth 1 the buffer can
+# be reused by the very next sample, before a reader whose receive thread comes to it late (a
+# recorder, below the loop's SCHED_FIFO threads) has taken it. Measured on the AMD EPYC machine
+# (8 s recorded realtime runs, the recorder at SCHED_FIFO 1), the evidence is weak: depth 1 lost
+# 719 samples on the per-step topics in 1 run of 3, depth 100 lost 650-2700 in 2 runs of 13,
+# each time in one burst on every topic at once (the recorder's receive thread late).
+#: History depth of the realtime writers of /joint_states and the commands (steps).
+REALTIME_WRITER_DEPTH = 100
+_LATEST_WRITER = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=REALTIME_WRITER_DEPTH,
+                            reliability=ReliabilityPolicy.BEST_EFFORT,
+                            durability=DurabilityPolicy.VOLATILE,
+                            liveliness=LivelinessPolicy.AUTOMATIC)
+#: The simulator's /joint_states publisher in realtime mode.
+JOINT_STATES_REALTIME_WRITER_QOS = _LATEST_WRITER
+#: A controller's /<joint>/effort_command publisher in realtime mode.
+EFFORT_COMMAND_REALTIME_WRITER_QOS = _LATEST_WRITER
+# /<joint>/controller_state in realtime mode: best effort too. Only a recorder reads it, and a
+# reliable writer answers a lagging reader's acknowledgements with repairs from the controller
+# process's DDS threads, on the controllers' CPU and at their priority: a recorder that fell
+# behind made the controllers resend and their commands late (on the AMD EPYC machine the
+# controller process went from 0.55 to 0.8 cores in those runs, and the tracking to x7 of
+# lockstep's). Best effort sends each state once; what the recorder's receive thread misses is
+# counted lost in its table, and the loop never waits for it.
+#: A controller's /<joint>/controller_state publisher in realtime mode.
+CONTROLLER_STATE_REALTIME_QOS = _LATEST_WRITER
 #: A /clock reader that needs only the newest time (the gait node): reliable, so the last
 #: sample always arrives (a lockstep step may wait for what it triggers), keep last 1, so a
 #: slow reader never works through a backlog of past times.
@@ -89,6 +117,22 @@ def joint_states_qos(mode: str) -> QoSProfile:
 def effort_command_qos(mode: str) -> QoSProfile:
     """Return the /<joint>/effort_command profile of stepping ``mode``."""
     return EFFORT_COMMAND_REALTIME_QOS if _mode(mode) == 'realtime' else EFFORT_COMMAND_QOS
+
+
+def joint_states_writer_qos(mode: str) -> QoSProfile:
+    """Return the /joint_states *publisher's* profile of stepping ``mode``."""
+    return JOINT_STATES_REALTIME_WRITER_QOS if _mode(mode) == 'realtime' else JOINT_STATES_QOS
+
+
+def effort_command_writer_qos(mode: str) -> QoSProfile:
+    """Return the /<joint>/effort_command *publisher's* profile of stepping ``mode``."""
+    return EFFORT_COMMAND_REALTIME_WRITER_QOS if _mode(mode) == 'realtime' \
+        else EFFORT_COMMAND_QOS
+
+
+def controller_state_qos(mode: str) -> QoSProfile:
+    """Return the /<joint>/controller_state profile of stepping ``mode``."""
+    return CONTROLLER_STATE_REALTIME_QOS if _mode(mode) == 'realtime' else CONTROLLER_STATE_QOS
 
 
 def _mode(mode: str) -> str:
