@@ -304,3 +304,38 @@ def test_sim_time_stamps_come_from_clock(tmp_path, ros_domain_id):
         assert len(stamps) == n
     assert all(s == 0 or s in clock_values for s in stamps)  # 0: before the first /clock
     assert sum(s in clock_values for s in stamps) >= n // 2
+
+
+@pytest.mark.integration
+def test_realtime_mode_schedules_below_the_loop_and_records_everything(tmp_path, ros_domain_id):
+    """``mode:=realtime``: the writing thread and the DDS receive threads at SCHED_FIFO 1 (root
+    here), and nothing is lost; a bad mode or priority is one line, exit 2."""
+    n = 300
+    out = tmp_path / 'run'
+    rec = _recorder('-o', out, '--fail-on-loss', '--ros-args', '-p', 'mode:=realtime')
+    talker = _talker(n, 300.0)
+    try:
+        talker.wait_for_line('talker done', DEADLINE)
+        assert talker.wait(DEADLINE) == 0
+        rec.wait_for_line('realtime: SCHED_FIFO priority 1 for the', DEADLINE)
+        from exo_graph.realtime import receive_threads
+        receivers = receive_threads(f'/proc/{rec.popen.pid}/task')
+        policies = {tid: os.sched_getscheduler(tid) for tid in receivers}
+        assert _stop(rec) == 0
+    finally:
+        talker.kill_group()
+        rec.kill_group()
+    assert receivers
+    if os.geteuid() == 0:
+        assert 'realtime: SCHED_FIFO priority 1 (the thread)' in rec.output
+        assert set(policies.values()) == {os.SCHED_FIFO}
+    with open_bag(out) as reader:
+        assert reader.topics['/js'].count == n and reader.topics['/txt'].count == n
+    bad = _recorder('-o', tmp_path / 'other', '--ros-args', '-p', 'mode:=fast')
+    assert bad.wait(DEADLINE) == 2
+    bad.assert_no_traceback()
+    assert "parameter mode: 'fast' is not one of lockstep, realtime" in bad.output
+    bad = _recorder('-o', tmp_path / 'third', '--ros-args', '-p', 'rt_priority:=120')
+    assert bad.wait(DEADLINE) == 2
+    bad.assert_no_traceback()
+    assert 'parameter rt_priority: expected 0..99, got 120' in bad.output

@@ -36,13 +36,29 @@ The graph's bag recorder: every topic (or a list), raw CDR bytes into a rosbag2 
   ``on_record_error``: ``stop`` (default) ends the process with exit code 1;
   ``continue`` keeps the node running without recording (messages are taken and dropped, with
   a throttled warning) and exits 1 when stopped, since the bag is incomplete.
+* ``mode:=realtime`` (the launch passes its ``mode``): the recorder shares the machine with a
+  1 kHz realtime loop and must never delay it, nor lose what it cannot take at once. Both its
+  thread that takes, writes and compresses (``rt_priority``) and its Fast DDS shared-memory
+  receive threads (``rt_receive_priority``) run at SCHED_FIFO 1: below every thread of the
+  loop, so the loop preempts them whenever it has work, and above every ordinary thread, so
+  they run in the loop's gaps whatever else the machine does. What the receive threads take
+  waits in the deep queues (:data:`RECORD_QOS`: 5 s of the 1 kHz topics) for the writing
+  thread. Measured on the AMD EPYC machine (8 s recorded runs): receive threads at the default
+  scheduler let the transport's queue overflow behind ordinary threads (best-effort samples
+  are never sent again); a writing thread at SCHED_IDLE held the reader's queue lock while it
+  waited for an idle CPU, the receive thread waited on that lock and the loop's writers on the
+  receive thread's shared-memory port: the simulator's SCHED_FIFO 90 thread then started steps
+  10-40 ms late in 1 run of 5; receive threads above the loop (SCHED_FIFO 95) took half a core
+  from it.
 * Exit codes: 0; 1 (a write error, or messages lost with ``fail_on_loss``); 2 (usage error or
   a refused output, before anything is recorded).
 
 Parameters: ``output`` (bag folder; default ``runs/<UTC time>`` under the working directory),
 ``topics`` (string array; empty = all), ``compression``, ``overwrite``, ``use_sim_time``,
 ``fail_on_loss``, ``on_record_error`` (``stop`` | ``continue``), ``discovery_period`` (s),
-``flush_period`` (s), ``custom_data``. Command-line flags override the parameters.
+``flush_period`` (s), ``custom_data``, ``mode`` (``lockstep`` | ``realtime``), ``rt_priority``
+and ``rt_receive_priority`` (realtime: SCHED_FIFO priorities, default 1 and 1; 0: the default
+scheduler). Command-line flags override the parameters.
 """
 
 from __future__ import annotations
@@ -68,8 +84,10 @@ from exo_bag.interfaces import message_class
 from exo_bag.qos_yaml import qos_profiles_yaml
 from exo_bag.records import COMPRESSIONS
 from exo_bag.writer import BagWriter, check_output
+from exo_graph import realtime
 from exo_graph.codecs import decode_clock
-from exo_graph.runtime import (check_exposure, DdsProfileError, init_rclpy,
+from exo_graph.contract import STEPPING_MODES
+from exo_graph.runtime import (check_exposure, DdsProfileError, init_rclpy, log_outcome,
                                quiet_when_stdout_closed)
 from exo_graph.throttle import Throttle
 
@@ -84,6 +102,9 @@ DRAIN_LIMIT = 2000
 #: messages (22 per step) instead of one executor wake-up per message; far below what the
 #: 5000-deep queues hold.
 BATCH_S = 0.002
+#: Realtime mode: the SCHED_FIFO priority of the writing thread and of the DDS receive threads
+#: (below every thread of the loop; see the module docstring).
+REALTIME_PRIORITY = 1
 #: Wall s between two turns of the executor (the node's parameter services); the graph poll and
 #: the flushes keep their own periods.
 SERVICE_PERIOD_S = 0.1
@@ -187,6 +208,21 @@ class Recorder(Node):
         self.declare_parameter('flush_period', DEFAULT_FLUSH_PERIOD)
         self.declare_parameter('custom_data', Parameter.Type.STRING_ARRAY)
         self.declare_parameter('on_record_error', ON_RECORD_ERROR[0])
+        self.declare_parameter('mode', 'lockstep')
+        #: the graph's stepping mode: realtime changes the recorder's scheduling (module doc)
+        self.mode = str(self.get_parameter('mode').value)
+        if self.mode not in STEPPING_MODES:
+            raise ValueError(f'parameter mode: {self.mode!r} is not one of '
+                             f'{", ".join(STEPPING_MODES)}')
+        #: realtime: SCHED_FIFO priorities of the writing thread and the DDS receive threads
+        self.rt = {}
+        for name, key in (('rt_priority', 'priority'),
+                          ('rt_receive_priority', 'receive_priority')):
+            self.declare_parameter(name, REALTIME_PRIORITY)
+            value = self.get_parameter(name).value
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 99:
+                raise ValueError(f'parameter {name}: expected 0..99, got {value!r}')
+            self.rt[key] = value
         output = self.get_parameter('output').value or default_output()
         try:
             topics = list(self.get_parameter('topics').value or [])
@@ -404,7 +440,9 @@ class Recorder(Node):
 
         ``/clock`` first (in sim time, the newest stamp taken is the log time of what follows).
         Called by the loop every :data:`BATCH_S`, and at shutdown (DDS may hold acknowledged
-        samples).
+        samples). Every topic is asked in every batch: an empty take costs about 2 us, so the
+        quiet topics (gain changes, the mode) cost about 1 % of a core, and a topic is never
+        taken later than the batch after its message arrived (its log time in sim time).
         """
         subs = sorted(self._subs.items(), key=lambda item: item[0] != CLOCK_TOPIC)
         if self._time_sub is not None:
@@ -594,6 +632,9 @@ def run(ns: argparse.Namespace, args: Optional[Sequence[str]] = None,
         except (BagError, ValueError, DdsProfileError) as err:
             print(f'{prog}: {err}', file=sys.stderr)
             return 2
+        if node.mode == 'realtime':  # this thread; DDS's receive threads exist already
+            for setting in realtime.apply(**node.rt):
+                log_outcome(node.get_logger(), setting.ok, f'realtime: {setting.text}')
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         try:
