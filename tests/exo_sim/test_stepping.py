@@ -339,7 +339,7 @@ def test_realtime_status_values_order_and_types():
     assert list(values) == ['steps', 'overruns', 'late_commands', 'refused_commands',
                             'reference_missing_steps', 'jitter_mean_us',
                             'jitter_std_us', 'jitter_max_us', 'jitter_p50_us', 'jitter_p99_us',
-                            'fresh_command_fraction', 'sim_time_s',
+                            'fresh_command_fraction', 'prompt_command_fraction', 'sim_time_s',
                             f'safe_torque_off_steps/{A}', f'safe_torque_off_steps/{B}']
     assert values['steps'] == 3 and values['sim_time_s'] == 0.003
     assert values[f'safe_torque_off_steps/{A}'] == 0
@@ -410,10 +410,60 @@ def test_realtime_steps_the_reference_does_not_cover_count_against_the_verdict()
     verdict = st.verdict(0.01)
     assert not verdict.ok and verdict.worst_off_fraction == 0.0
     assert verdict.uncovered_fraction == pytest.approx(0.5)
-    assert verdict.text().endswith('reference missing on 50.00% of steps')
+    assert 'reference missing on 50.00% of steps;' in verdict.text()
     assert st.verdict(0.5).ok
     st.cover(3 * STEP)                         # an older chunk does not shrink the coverage
     assert st.covered_ns == 5 * STEP
+
+
+def test_realtime_prompt_fraction_counts_joint_steps_at_most_the_age_and_judges():
+    st, _ = realtime(expected=(A, B), timeout_ns=20 * STEP)
+    st.command(A, 0, 1.0)
+    run_on_time(st, 1)                         # step 0: A age 0, B none (-1)
+    st.command(B, 0, 1.0)
+    run_on_time(st, 2)                         # steps 1, 2: A and B ages 1, 2
+    assert st.command_ages == {-1: 1, 0: 1, 1: 2, 2: 2}
+    # at most 1 step old: 3 of 6 joint-steps; at most 2: 5 of 6; a missing one never
+    assert st.prompt_fraction(1) == pytest.approx(0.5)
+    assert st.prompt_fraction(2) == pytest.approx(5 / 6)
+    assert st.prompt_fraction(0) == pytest.approx(1 / 6)
+    assert st.status_values()['prompt_command_fraction'] == 0.5
+    loose = st.verdict(1.0, min_prompt_fraction=0.5, max_command_age=1)
+    strict = st.verdict(1.0, min_prompt_fraction=0.51, max_command_age=1)
+    assert loose.ok and not strict.ok
+    assert 'commands at most 1 step(s) old on 50.00% of joint-steps (limit >= 51.00%)' in \
+        strict.text()
+    assert st.verdict(1.0, min_prompt_fraction=0.8, max_command_age=2).ok
+
+
+def test_realtime_prompt_fraction_before_any_step_is_one():
+    st, _ = realtime()
+    assert st.prompt_fraction(1) == 1.0
+
+
+def test_realtime_verdict_judges_tracking_against_the_lockstep_baseline():
+    from exo_sim.tracking import TrackingFigures
+    st, _ = realtime(expected=(A,))
+    for k in range(4):
+        st.command(A, k * STEP, 0.0)
+        run_on_time(st, 1)
+    figures = TrackingFigures(samples=4, max_ankle_error_m=0.0222, worst_joint=A,
+                              worst_joint_error_rad=0.05, joint_errors_rad={A: 0.05})
+    # x3.0 of a 7.4 mm lockstep figure: NOT under control at a x1.5 limit, whatever else
+    bad = st.verdict(0.01, min_prompt_fraction=0.99, tracking=figures, baseline_m=0.0074,
+                     tracking_factor=1.5)
+    assert not bad.ok and bad.tracking_ratio == pytest.approx(3.0)
+    assert ("tracking: max ankle error 22.20 mm, x3.00 of lockstep's 7.40 mm (limit x1.5), "
+            f'worst joint {A} 0.0500 rad') in bad.text()
+    assert st.verdict(0.01, tracking=figures, baseline_m=0.0074, tracking_factor=3.5).ok
+    # without a baseline the tracking is reported, not judged, and the note says why
+    free = st.verdict(0.01, tracking=figures, baseline_note='a run until stopped')
+    assert free.ok and free.tracking_ratio is None
+    assert 'tracking: max ankle error 22.20 mm (not judged: a run until stopped)' in free.text()
+    # a baseline but nothing matched with the reference: not under control
+    empty = TrackingFigures(samples=0, max_ankle_error_m=0.0, worst_joint=A,
+                            worst_joint_error_rad=0.0, joint_errors_rad={A: 0.0})
+    assert not st.verdict(0.01, tracking=empty, baseline_m=0.0074, tracking_factor=1.5).ok
 
 
 def test_realtime_verdict_of_an_empty_run_is_not_under_control():

@@ -14,7 +14,7 @@ import pytest
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from graph import Observer, ros2_run
+from graph import finish_graph, Observer, realtime_graph
 
 from exo_graph import contract
 from exo_graph import qos as graph_qos
@@ -31,13 +31,7 @@ def _stamp(msg):
 
 def _realtime_graph(duration):
     """The simulator (realtime, ``duration`` sim s), the gait node and the mfc controllers."""
-    return [
-        ros2_run('sim', 'exo_sim', 'sim_node', '--ros-args', '-p', 'mode:=realtime',
-                 '-p', f'duration:={duration}'),
-        ros2_run('gait', 'exo_gait', 'gait_node'),
-        ros2_run('controllers', 'exo_control', 'mfanftsmc_node', '--ros-args',
-                 '-p', 'mode:=realtime', '-p', 'controller:=mfc'),
-    ]
+    return realtime_graph(f'duration:={duration}', gait_realtime=False)
 
 
 def test_stopped_controller_is_an_overload_and_the_run_exits_3(ros_domain_id):
@@ -89,16 +83,17 @@ def test_a_loop_that_cannot_keep_up_is_named_within_the_first_second(ros_domain_
     """
     procs = _realtime_graph(3.0)
     sim, gait, ctl = procs
-    try:
-        started = sim.wait_for_line(r'the 1 kHz schedule starts')
+    seen = {}
+
+    def until(sim):
+        seen['started'] = sim.wait_for_line(r'the 1 kHz schedule starts')
         ctl.signal(signal.SIGSTOP)
-        warning = sim.wait_for_line(r'realtime: this machine looks too slow for the 1 kHz loop')
+        seen['warning'] = sim.wait_for_line(r'realtime: this machine looks too slow for the '
+                                            r'1 kHz loop')
         ctl.signal(signal.SIGCONT)
-        code = sim.wait(timeout=120)
-        codes = {p.name: p.stop() for p in (ctl, gait)}
-    finally:
-        for p in procs:
-            p.kill_group()
+        return sim.wait(timeout=120)
+    code, codes = finish_graph(procs, until)
+    started, warning = seen['started'], seen['warning']
     assert code == 3, sim.output[-3000:]
     assert codes == {'controllers': 0, 'gait': 0}
     assert '[WARN]' in warning

@@ -16,6 +16,42 @@ def launch(*args, name='launch'):
                    new_session=True)
 
 
+def realtime_graph(*sim_params, controller='mfc', gait_realtime=True):
+    """
+    The realtime simulator (``sim_params``: its ``NAME:=VALUE`` parameters), the gait node and
+    one controller process of ``controller``, as (sim, gait, controllers).
+    """
+    sim_args = ['--ros-args', '-p', 'mode:=realtime']
+    for param in sim_params:
+        sim_args += ['-p', param]
+    gait_args = ['--ros-args', '-p', 'mode:=realtime'] if gait_realtime else []
+    return (ros2_run('sim', 'exo_sim', 'sim_node', *sim_args),
+            ros2_run('gait', 'exo_gait', 'gait_node', *gait_args),
+            ros2_run('controllers', 'exo_control', 'mfanftsmc_node', '--ros-args',
+                     '-p', 'mode:=realtime', '-p', f'controller:={controller}'))
+
+
+def finish_graph(procs, until, timeout=120):
+    """
+    End a graph of ``procs`` (sim first): ``until(sim)`` runs first and returns how the
+    simulator ended (its exit code); the other processes are then stopped with SIGINT. Every
+    process group is killed in the end, whatever happened.
+
+    Returns
+    -------
+    tuple
+        (the simulator's exit code, {name: exit code} of the others).
+    """
+    sim, others = procs[0], procs[1:]
+    try:
+        code = until(sim) if until is not None else sim.wait(timeout=timeout)
+        codes = {p.name: p.stop() for p in others}
+    finally:
+        for p in procs:
+            p.kill_group()
+    return code, codes
+
+
 def experiment_states(tmp_path, duration, switch_at=None, controller='mfanftsmc', gains=None):
     """The /joint_states (JointState messages) of the in-process experiment's bag in tmp_path."""
     from rclpy.serialization import deserialize_message

@@ -24,6 +24,7 @@ launch:
 - arg: {name: noise_q_std, default: "0.0", description: "std of Gaussian noise on the published actuated joint angles, rad"}
 - arg: {name: noise_qdot_std, default: "0.0", description: "std of Gaussian noise on the published actuated joint velocities, rad/s"}
 - arg: {name: noise_seed, default: "0", description: "seed of the measurement noise generator (integer >= 0)"}
+- arg: {name: tracking_baseline, default: "0.0", description: "realtime: the lockstep max ankle error (mm) the run's tracking is held to (0: the gains file's header, when the run is its 8 s run with the switch at 4 s)"}
 - arg: {name: stats_file, default: "", description: "realtime: the simulator writes its counters and the lateness / command-age histograms (JSON) here at the end"}
 - arg: {name: viz, default: "false", description: "serve the graph's topics to Foxglove / Lichtblick (exo_bringup foxglove_bridge, ws://127.0.0.1:$(var viz_port))"}
 - arg: {name: viz_port, default: "8765", description: "viz: TCP port of the bridge (binds 127.0.0.1)"}
@@ -50,6 +51,10 @@ launch:
     - {name: noise_qdot_std, value: $(var noise_qdot_std)}
     - {name: noise_seed, value: $(var noise_seed)}
     - {name: stats_file, value: $(var stats_file)}
+    - {name: controller, value: $(var controller)}
+    - {name: gains_file, value: $(var gains_file)}
+    - {name: switch_at, value: $(var switch_at)}
+    - {name: tracking_baseline, value: $(var tracking_baseline)}
     - {name: wait_for, value: $(var wait_for)}
 - node:
     if: $(var record)
@@ -71,6 +76,10 @@ launch:
     - {name: noise_qdot_std, value: $(var noise_qdot_std)}
     - {name: noise_seed, value: $(var noise_seed)}
     - {name: stats_file, value: $(var stats_file)}
+    - {name: controller, value: $(var controller)}
+    - {name: gains_file, value: $(var gains_file)}
+    - {name: switch_at, value: $(var switch_at)}
+    - {name: tracking_baseline, value: $(var tracking_baseline)}
     - {name: wait_for, value: "recorder,$(var wait_for)"}
 
 - node:
@@ -258,6 +267,7 @@ launch:
     - {name: output, value: $(var bag)}
     - {name: custom_data, value: ["scenario=$(var scenario)", "controller=$(var controller)", "gains_file=$(var gains_file)"]}
     - {name: use_sim_time, value: true}
+    - {name: mode, value: $(var mode)}
 - node:
     if: $(var viz)
     pkg: exo_bringup

@@ -62,6 +62,7 @@ counters) is plain Python in :mod:`exo_sim.stepping`; this node is its graph ada
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import json
 import math
 import threading
@@ -292,7 +293,7 @@ class SimNode(Node):
         else:
             self._mode = _Realtime(self, RealtimeStepper(
                 self.expected, measurement, command_timeout_ns=int(self.command_timeout * 1e9),
-                total_steps=self.total_steps, limits=limits))
+                total_steps=self.total_steps, limits=limits), self._declare_judgement())
         self.stepper = self._mode.stepper
         self.plant = None
         self.first_chunk = None
@@ -302,7 +303,7 @@ class SimNode(Node):
 
         self.clock_pub = self.create_publisher(Clock, contract.CLOCK_TOPIC, graph_qos.CLOCK_QOS)
         self.state_pub = self.create_publisher(JointState, contract.JOINT_STATES_TOPIC,
-                                               graph_qos.joint_states_qos(self.mode))
+                                               graph_qos.joint_states_writer_qos(self.mode))
         self.status_pub = self.create_publisher(DiagnosticArray, contract.SIM_STATUS_TOPIC,
                                                 graph_qos.SIM_STATUS_QOS)
         #: the plant's true state, when the controllers read something else (device, noise)
@@ -400,6 +401,100 @@ class SimNode(Node):
         return [f'{contract.RECORDER_NODE} subscribing to {topic}' for topic in topics
                 if not any(i.node_name == contract.RECORDER_NODE
                            for i in self.get_subscriptions_info_by_topic(topic))]
+
+    def _declare_judgement(self) -> 'Judgement':
+        """
+        Declare what a realtime run is judged by beyond safe torque off (see :class:`Judgement`).
+
+        The lockstep figure the tracking is held to: ``tracking_baseline`` (mm) if given, else
+        the max ankle error the gains file's header states (the gain tuner's lockstep run)
+        when this run is that run (same duration and scripted switch time); else the tracking
+        is reported and not judged.
+        """
+        from exo_sim.tracking import lockstep_figure
+        d = ParameterDescriptor
+        prompt = _float_param(self, 'min_prompt_fraction', 0.99,
+                              'realtime: the smallest fraction of joint-steps whose applied '
+                              'command is at most max_command_age steps old, of a run under '
+                              'control')
+        if not 0 <= prompt <= 1:
+            raise ValueError(f'parameter min_prompt_fraction: expected a fraction in 0..1, got '
+                             f'{prompt}')
+        self.declare_parameter('max_command_age', 1, d(
+            description='realtime: steps a prompt command may be old (0: it answers the state '
+                        'published just before the step, as in lockstep)'))
+        age = self.get_parameter('max_command_age').value
+        if isinstance(age, bool) or not isinstance(age, int) or age < 0:
+            raise ValueError(f'parameter max_command_age: expected an integer >= 0, got {age!r}')
+        factor = _float_param(self, 'max_tracking_factor', 1.5,
+                              'realtime: how many times the lockstep max ankle error a run '
+                              'under control may reach')
+        if not factor >= 1:
+            raise ValueError(f'parameter max_tracking_factor: expected a number >= 1, got '
+                             f'{factor}')
+        baseline_mm = _float_param(self, 'tracking_baseline', 0.0,
+                                   'realtime: the lockstep max ankle error (mm) of this run '
+                                   "(0: the gains file's header, when this run is its run)")
+        if not (math.isfinite(baseline_mm) and baseline_mm >= 0):
+            raise ValueError(f'parameter tracking_baseline: expected mm >= 0, got {baseline_mm}')
+        divergence = _float_param(self, 'divergence_error', 0.2,
+                                  'realtime: a joint error (rad) that is named at once as a '
+                                  'divergence')
+        if not divergence > 0:
+            raise ValueError(f'parameter divergence_error: expected rad > 0, got {divergence}')
+        self.declare_parameter('controller', 'mfanftsmc', d(
+            description="realtime: the controllers' law (for the gains file's lockstep figure)"))
+        self.declare_parameter('gains_file', '', d(
+            description="realtime: the controllers' gains YAML (default: the scenario's gains "
+                        'of the law), for its lockstep figure'))
+        switch_at = _float_param(self, 'switch_at', -1.0,
+                                 "realtime: the gait node's scripted switch time (sim s; "
+                                 'negative: none), for the lockstep figure')
+        baseline, note = None, ''
+        if baseline_mm > 0:
+            baseline, note = baseline_mm / 1000.0, 'parameter tracking_baseline'
+        else:
+            law = self.get_parameter('controller').value
+            path = self.get_parameter('gains_file').value
+            if not path:
+                try:
+                    path = str(self.scenario.gains_path(law))
+                except ValueError as exc:
+                    path, note = '', f'no gains file: {exc}'
+            figure = lockstep_figure(path) if path else None
+            if path and figure is None:
+                note = f'{path} states no lockstep figure; set tracking_baseline'
+            elif figure is not None and not self.duration:
+                note = 'a run until stopped has no lockstep figure; set tracking_baseline'
+            elif figure is not None and self._tuned_differs():
+                note = (f"the gains file's lockstep figure holds for the scenario as tuned; "
+                        f'this run changes {", ".join(self._tuned_differs())}; set '
+                        'tracking_baseline')
+            elif figure is not None and not figure.holds_for(self.duration, switch_at):
+                when = (f'the switch at {switch_at:g} s' if switch_at >= 0
+                        else 'no scripted switch')
+                note = (f"the gains file's lockstep figure is of a {figure.duration_s:g} s run "
+                        f'with the switch at {figure.switch_at_s:g} s, this run is '
+                        f'{self.duration:g} s with {when}; set tracking_baseline')
+            elif figure is not None:
+                baseline, note = figure.max_ankle_error_m, path
+        return Judgement(min_prompt_fraction=prompt, max_command_age=int(age),
+                         tracking_factor=factor, baseline_m=baseline, baseline_note=note,
+                         divergence_rad=divergence)
+
+    def _tuned_differs(self) -> list:
+        """Return what this run changes of the scenario the gain tuner ran (empty: nothing)."""
+        out = []
+        if self.body_mass != 75.0 or self.body_height != 1.75:
+            out.append('the body')
+        if self.noise.active:
+            out.append('the measurement noise')
+        for name in ('actuator_config', 'device_config', 'wearer_config'):
+            if self.get_parameter(name).value:
+                out.append(name)
+        if self.wearer_seed != 0:
+            out.append('wearer_seed')
+        return out
 
     def _declare_rig(self):
         """
@@ -742,6 +837,25 @@ class _Lockstep:
         pass
 
 
+@dataclass(frozen=True)
+class Judgement:
+    """
+    What a realtime run is judged by beyond safe torque off (parameters of the simulator).
+
+    ``min_prompt_fraction`` of the joint-steps must apply a command at most
+    ``max_command_age`` steps old; the max ankle error must stay within ``tracking_factor``
+    times ``baseline_m`` (the lockstep figure; None: not judged, ``baseline_note`` says why,
+    else where it comes from); a joint error above ``divergence_rad`` is named while it happens.
+    """
+
+    min_prompt_fraction: float
+    max_command_age: int
+    tracking_factor: float
+    baseline_m: Optional[float]
+    baseline_note: str
+    divergence_rad: float
+
+
 class _Realtime:
     """
     The realtime mode's graph side: state 0 until every joint answers, then a 1 kHz thread.
@@ -759,10 +873,29 @@ class _Realtime:
     #: wait for the GIL held by the executor thread.
     SWITCH_INTERVAL_S = 0.0001
 
-    def __init__(self, node: SimNode, stepper: RealtimeStepper):
+    #: Watchdog ticks (20 ms) between two tracking updates: a divergence is named within 0.2 s
+    #: of sim time reaching the executor, well inside a second.
+    TRACKING_EVERY = 10
+
+    def __init__(self, node: SimNode, stepper: RealtimeStepper, judgement: Judgement):
+        from exo_description.model import load_dh
+        from exo_sim.tracking import TrackingMonitor
         self.node = node
         self.stepper = stepper
+        self.judgement = judgement
+        self.monitor = TrackingMonitor(dh=load_dh(), divergence_rad=judgement.divergence_rad)
+        stepper.monitor = self.monitor
+        stepper.max_command_age = judgement.max_command_age
+        self._ticks = 0
+        self._ankle_warned = False
         self.log = node.get_logger()
+        if judgement.baseline_m is not None:
+            self.log.info(f'realtime: tracking is judged against the lockstep max ankle error '
+                          f'{1000 * judgement.baseline_m:.2f} mm ({judgement.baseline_note}), '
+                          f'limit x{judgement.tracking_factor:g}')
+        else:
+            self.log.info(f'realtime: tracking is measured, not judged: '
+                          f'{judgement.baseline_note}')
         self._thread: Optional[threading.Thread] = None
         self._stop = threading.Event()
         self._arming = False
@@ -781,6 +914,7 @@ class _Realtime:
 
     def on_reference(self, chunk) -> None:
         self.stepper.cover(chunk.end_ns)
+        self.monitor.add_chunk(chunk)
 
     def on_command(self, joint: str, stamp: int, effort: float,
                    received: Optional[float] = None) -> None:
@@ -817,6 +951,9 @@ class _Realtime:
 
     def watchdog(self) -> None:
         if not self._arming:
+            self._ticks += 1
+            if self._ticks % self.TRACKING_EVERY == 0 and not self.stepper.finished:
+                self._track()
             self._report_status()
             return
         self.take_commands(time.perf_counter())  # the answers to state 0 (no thread yet)
@@ -842,6 +979,46 @@ class _Realtime:
             self.node.request_exit(EXIT_STALLED)
         else:
             self.node.publish_state()  # state 0 again, for controllers that missed it
+
+    def _track(self) -> None:
+        """Match the steps taken since the last call with the reference; name a divergence."""
+        for event in self.monitor.update():
+            self.log.warning(event.text())
+        base = self.judgement.baseline_m
+        if base and not self._ankle_warned:
+            figures = self.monitor.figures()
+            limit = self.judgement.tracking_factor * base
+            if figures.max_ankle_error_m > limit:
+                self._ankle_warned = True
+                self.log.warning(
+                    f'realtime tracking: max ankle error {1000 * figures.max_ankle_error_m:.1f} '
+                    f"mm passed x{self.judgement.tracking_factor:g} of lockstep's "
+                    f'{1000 * base:.2f} mm by t = {self.stepper.sim_time_s:.3f} s; worst joint '
+                    f'{figures.worst_joint} {figures.worst_joint_error_rad:.4f} rad; expect a '
+                    'NOT-under-control verdict')
+
+    def verdict(self):
+        """Return the run's verdict so far (:meth:`RealtimeStepper.verdict`, the judgement's)."""
+        j = self.judgement
+        return self.stepper.verdict(self.node.max_safe_torque_off,
+                                    min_prompt_fraction=j.min_prompt_fraction,
+                                    max_command_age=j.max_command_age,
+                                    tracking=self.monitor.figures(), baseline_m=j.baseline_m,
+                                    tracking_factor=j.tracking_factor,
+                                    baseline_note=j.baseline_note)
+
+    def tracking_values(self) -> Dict[str, float]:
+        """Return the tracking figures of ``/sim/status`` (after the counters)."""
+        figures = self.monitor.figures()
+        out = {'tracked_steps': figures.samples,
+               'max_ankle_error_mm': round(1000 * figures.max_ankle_error_m, 3),
+               'worst_tracking_joint': figures.worst_joint,
+               'worst_tracking_error_rad': round(figures.worst_joint_error_rad, 5)}
+        base = self.judgement.baseline_m
+        if base:
+            out['lockstep_max_ankle_error_mm'] = round(1000 * base, 3)
+            out['tracking_ratio'] = round(figures.max_ankle_error_m / base, 3)
+        return out
 
     def _loop(self) -> None:
         for setting in realtime.apply(priority=self.node.rt['priority'],
@@ -917,7 +1094,8 @@ class _Realtime:
         self._publish_status(values=values, any_off=any_off)
 
     def _publish_status(self, verdict=None, values=None, any_off=None) -> None:
-        values = self.stepper.status_values() if values is None else values
+        values = dict(self.stepper.status_values() if values is None else values)
+        values.update(self.tracking_values())
         any_off = self.stepper.safe_torque_off() if any_off is None else any_off
         if verdict is not None:
             level = DiagnosticStatus.OK if verdict.ok else DiagnosticStatus.ERROR
@@ -929,7 +1107,8 @@ class _Realtime:
         self.node.publish_status(values, level, message)
 
     def on_finish(self) -> int:
-        verdict = self.stepper.verdict(self.node.max_safe_torque_off)
+        self._track()
+        verdict = self.verdict()
         with self._status_lock:
             self._status_pending = None
             self._publish_status(verdict)
@@ -942,8 +1121,12 @@ class _Realtime:
         if not path:
             return
         try:
+            stats = self.stepper.statistics()
+            stats['tracking'] = self.tracking_values()
+            stats['prompt_command_fraction'] = self.stepper.prompt_fraction(
+                self.judgement.max_command_age)
             with open(path, 'w', encoding='utf-8') as stream:
-                json.dump(self.stepper.statistics(), stream, indent=1)
+                json.dump(stats, stream, indent=1)
         except OSError as exc:
             self.log.error(f'parameter stats_file: cannot write {path}: {exc.strerror}')
 
@@ -955,7 +1138,8 @@ class _Realtime:
             f'{k}={v}' for k, v in self.stepper.status_values().items())
         if self.stepper.started and not self.stepper.finished:
             # stopped before the end (Ctrl-C): say how it went, without changing the exit code
-            line += '\n' + self.stepper.verdict(self.node.max_safe_torque_off).text()
+            self._track()
+            line += '\n' + self.verdict().text()
         return line
 
     def stop(self) -> None:

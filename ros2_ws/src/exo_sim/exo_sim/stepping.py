@@ -69,6 +69,9 @@ class _Stepper:
         self.total_steps = int(total_steps)
         self.step_ns = int(step_ns)
         self.plant = None
+        #: takes every observed step's true joint angles (an
+        #: :class:`exo_sim.tracking.TrackingMonitor`; None: nobody)
+        self.monitor = None
         self.k = 0
         self.started = False
         self.finished = False
@@ -101,6 +104,8 @@ class _Stepper:
     def observe(self) -> Observation:
         """State ``k`` as published: the plant's state with this sample's noise (one draw)."""
         st = self.plant.state()
+        if self.monitor is not None:
+            self.monitor.record(self.stamp_ns, st.q)
         q, qdot = (st.q, st.qdot) if self.noise is None else self.noise.apply(st.q, st.qdot)
         return Observation(self.stamp_ns, q, qdot, st.effort)
 
@@ -332,6 +337,16 @@ class Verdict:
     still counts as under control; ``uncovered_fraction``: the fraction of steps whose stamp the
     reference received by the simulator did not cover (the controllers then command zero
     torque, which arrives fresh, or nothing), under the same limit.
+
+    What lockstep does, the loop must do too:
+
+    * ``prompt_fraction``: the fraction of joint-steps whose applied command was at most
+      ``max_command_age`` steps old (in lockstep every command is 0 steps old); at least
+      ``min_prompt_fraction``;
+    * ``tracking`` (an :class:`exo_sim.tracking.TrackingFigures`, or None when not measured):
+      the run's max ankle error must stay within ``tracking_factor`` times ``baseline_m``, the
+      lockstep figure of the same scenario and gains; without a baseline (``None``) the
+      tracking is reported and not judged, ``baseline_note`` says why.
     """
 
     ok: bool
@@ -340,6 +355,35 @@ class Verdict:
     worst_off_fraction: float
     limit: float
     uncovered_fraction: float = 0.0
+    prompt_fraction: float = 1.0
+    min_prompt_fraction: float = 0.0
+    max_command_age: int = 1
+    tracking: Optional[object] = None
+    baseline_m: Optional[float] = None
+    tracking_factor: float = math.inf
+    baseline_note: str = ''
+
+    @property
+    def tracking_ratio(self) -> Optional[float]:
+        """Return the max ankle error over the lockstep baseline (None: not judged)."""
+        if self.tracking is None or not self.baseline_m:
+            return None
+        return self.tracking.max_ankle_error_m / self.baseline_m
+
+    def tracking_text(self) -> str:
+        """Return the tracking part of the verdict line."""
+        t = self.tracking
+        if t is None:
+            return 'tracking not measured'
+        if not t.samples:
+            return 'tracking: no step matched with the reference'
+        head = f'tracking: max ankle error {1000 * t.max_ankle_error_m:.2f} mm'
+        worst = f'worst joint {t.worst_joint} {t.worst_joint_error_rad:.4f} rad'
+        ratio = self.tracking_ratio
+        if ratio is None:
+            return f'{head} (not judged: {self.baseline_note or "no lockstep figure"}), {worst}'
+        return (f"{head}, x{ratio:.2f} of lockstep's {1000 * self.baseline_m:.2f} mm (limit "
+                f'x{self.tracking_factor:g}), {worst}')
 
     def text(self) -> str:
         """Return the one-line verdict the simulator logs at the end of a run."""
@@ -347,7 +391,9 @@ class Verdict:
         return (f'realtime verdict: {head}: fresh commands on {self.fresh_command_fraction:.2%} '
                 f'of steps; worst joint {self.worst_joint}: safe torque off on '
                 f'{self.worst_off_fraction:.2%} of steps (limit {self.limit:.2%}); reference '
-                f'missing on {self.uncovered_fraction:.2%} of steps')
+                f'missing on {self.uncovered_fraction:.2%} of steps; commands at most '
+                f'{self.max_command_age} step(s) old on {self.prompt_fraction:.2%} of '
+                f'joint-steps (limit >= {self.min_prompt_fraction:.2%}); {self.tracking_text()}')
 
 
 class RealtimeStepper(_Stepper):
@@ -403,6 +449,8 @@ class RealtimeStepper(_Stepper):
         #: age (steps) of the command applied -> count, over every expected joint's steps;
         #: a missing command counts under -1
         self.command_ages: Dict[int, int] = {}
+        #: steps a prompt command may be old (``prompt_command_fraction`` of the counters)
+        self.max_command_age = 1
         self._window_steps = 0
         self._window_off = 0
         self._t0: Optional[float] = None
@@ -548,28 +596,65 @@ class RealtimeStepper(_Stepper):
         self._window_steps = self._window_off = 0
         return out
 
-    def verdict(self, limit: float) -> Verdict:
+    def prompt_fraction(self, max_age: int) -> float:
+        """
+        Return the fraction of expected joint-steps with a command at most ``max_age`` old.
+
+        A missing command is not; 1.0 before any step.
+        """
+        total = sum(self.command_ages.values())
+        if not total:
+            return 1.0
+        return sum(n for age, n in self.command_ages.items() if 0 <= age <= max_age) / total
+
+    def verdict(self, limit: float, *, min_prompt_fraction: float = 0.0,
+                max_command_age: int = 1, tracking=None, baseline_m: Optional[float] = None,
+                tracking_factor: float = math.inf, baseline_note: str = '') -> Verdict:
         """
         Judge the run: under control when no expected joint had safe torque off on more steps.
 
         Nor may more steps than that lack the reference (:meth:`cover`; a stepper never given a
-        chunk does not count them).
+        chunk does not count them), fewer than ``min_prompt_fraction`` of the joint-steps have a
+        command at most ``max_command_age`` steps old, or the max ankle error of ``tracking``
+        exceed ``tracking_factor`` times ``baseline_m`` (when a baseline is given).
 
         Parameters
         ----------
         limit : float
             The largest fraction of safe-torque-off steps per joint that is still under
             control (e.g. 0.01).
+        min_prompt_fraction : float
+            The smallest fraction of joint-steps with a prompt command (e.g. 0.99).
+        max_command_age : int
+            Steps a prompt command may be old (0: it answers the state just before the step).
+        tracking : exo_sim.tracking.TrackingFigures, optional
+            The run's tracking (None: not measured, not judged).
+        baseline_m : float, optional
+            The lockstep max ankle error of the same scenario and gains (m); None: the tracking
+            is reported, not judged (``baseline_note`` says why).
+        tracking_factor : float
+            How many times the baseline the run's max ankle error may be.
+        baseline_note : str
+            Where the baseline comes from, or why there is none (for the verdict line).
 
         """
         n = max(self.steps, 1)
         worst = max(self.expected, key=lambda j: self.safe_off_steps[j])
         worst_fraction = self.safe_off_steps[worst] / n
         uncovered = self.uncovered_steps / n
-        return Verdict(ok=bool(self.steps) and worst_fraction <= limit and uncovered <= limit,
-                       fresh_command_fraction=self.fresh_command_fraction(),
+        prompt = self.prompt_fraction(max_command_age)
+        ok = bool(self.steps) and worst_fraction <= limit and uncovered <= limit \
+            and prompt >= min_prompt_fraction
+        if tracking is not None and baseline_m:
+            ok = ok and bool(tracking.samples) and \
+                tracking.max_ankle_error_m <= tracking_factor * baseline_m
+        return Verdict(ok=ok, fresh_command_fraction=self.fresh_command_fraction(),
                        worst_joint=worst, worst_off_fraction=worst_fraction, limit=float(limit),
-                       uncovered_fraction=uncovered)
+                       uncovered_fraction=uncovered, prompt_fraction=prompt,
+                       min_prompt_fraction=float(min_prompt_fraction),
+                       max_command_age=int(max_command_age), tracking=tracking,
+                       baseline_m=baseline_m, tracking_factor=float(tracking_factor),
+                       baseline_note=baseline_note)
 
     def status_values(self) -> Dict[str, float]:
         """Return the counters published on ``/sim/status`` and logged at exit, in this order."""
@@ -579,6 +664,7 @@ class RealtimeStepper(_Stepper):
                                  'reference_missing_steps': self.uncovered_steps}
         out.update(self.jitter.figures())
         out['fresh_command_fraction'] = round(self.fresh_command_fraction(), 6)
+        out['prompt_command_fraction'] = round(self.prompt_fraction(self.max_command_age), 6)
         out['sim_time_s'] = self.sim_time_s
         for j in self.expected:
             out[f'safe_torque_off_steps/{j}'] = self.safe_off_steps[j]
