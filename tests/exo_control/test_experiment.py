@@ -37,6 +37,7 @@ def test_outputs_and_metric_keys(short_run):
                                       'gains_file': metrics['gains_file']}
     assert metrics['duration_s'] == 0.3 and metrics['switch_at_s'] == 0.1
     assert metrics['device'] is None and metrics['wearer'] is None
+    assert metrics['command_delay_steps'] == 0   # none: the lockstep loop as it is
     assert set(metrics['joints']) == set(ACTUATED_JOINTS)
     for m in metrics['joints'].values():
         assert {'max_abs_e', 'rms_e', 'max_abs_tau', 'tau_tv_per_s', 'tde_error'} <= set(m)
@@ -129,6 +130,9 @@ def test_runs_are_deterministic(tmp_path):
     (['--scenario', 'moon'], "--scenario: unknown scenario 'moon' (known: paper, rehab, "
                              "rehab_device, rehab_spastic)"),
     (['--gains', 'missing.yaml'], 'missing.yaml'),
+    (['--command-delay', '-1'], "--command-delay: expected a whole number of steps >= 0, got '-1'"),
+    (['--command-delay', '1.5'], '--command-delay: expected a whole number of steps >= 0'),
+    (['--command-delay', 'two'], '--command-delay: expected a whole number of steps >= 0'),
 ])
 def test_bad_arguments_exit_2(tmp_path, capsys, args, word):
     code = experiment.main(args + ['--out', str(tmp_path / 'o'), '--quiet'])
@@ -278,3 +282,50 @@ def test_the_device_and_the_wearer_enlarge_the_tde_error():
         mean_rms[scenario] = sum(values) / len(values)
     assert mean_rms['rehab_device'] > 2 * mean_rms['rehab'], mean_rms
     assert mean_rms['rehab_spastic'] > 2 * mean_rms['rehab'], mean_rms
+
+
+def _applied(exp):
+    """Run ``exp``, keeping the torques handed to the plant each step; return (records, those)."""
+    applied = []
+    step = exp.plant.step
+
+    def keep(taus):
+        applied.append(list(taus))
+        return step(taus)
+    exp.plant.step = keep
+    return exp.run(), np.array(applied)
+
+
+@pytest.mark.parametrize('scenario', ['rehab', 'rehab_device'])
+def test_a_command_delay_applies_step_k_s_command_at_step_k_plus_n(scenario):
+    """N = 3: the plant gets the command of step k - 3, zero torque in steps 0-2."""
+    tau = FIELDS.index('tau')
+    runs = {}
+    for n in (0, 3):
+        with experiment.Experiment(controller='mfc', scenario=scenario, duration=0.05,
+                                   switch_at=None, command_delay=n) as exp:
+            records, applied = _applied(exp)
+            metrics = experiment.compute_metrics(exp, records)
+        assert metrics['command_delay_steps'] == n
+        commands = np.stack([records[j][:, tau] for j in ACTUATED_JOINTS], axis=1)
+        runs[n] = commands
+        if n == 0:
+            npt.assert_array_equal(applied, commands)
+        else:
+            npt.assert_array_equal(applied[:n], np.zeros((n, len(ACTUATED_JOINTS))))
+            npt.assert_array_equal(applied[n:], commands[:-n])
+    # the delay changes what the controllers see after the first steps, not the first command
+    npt.assert_array_equal(runs[0][0], runs[3][0])
+    assert not np.array_equal(runs[0], runs[3])
+
+
+def test_the_command_delay_is_recorded_and_a_bad_one_refused(tmp_path):
+    code = experiment.main(['--controller', 'mfc', '--duration', '0.02', '--command-delay', '2',
+                            '--out', str(tmp_path / 'o'), '--quiet'])
+    assert code == 0
+    assert json.loads((tmp_path / 'o' / 'metrics.json').read_text())['command_delay_steps'] == 2
+    with open_bag(tmp_path / 'o' / 'run.mcap') as reader:
+        assert reader.custom_data['command_delay_steps'] == '2'
+    for bad in (-1, 1.0, True, '2'):
+        with pytest.raises(experiment.ExperimentError, match='--command-delay: expected a whole'):
+            experiment.Experiment(controller='mfc', duration=0.01, command_delay=bad)

@@ -2,6 +2,7 @@
 
 import copy
 import math
+import re
 
 import numpy as np
 import numpy.testing as npt
@@ -9,7 +10,7 @@ import pytest
 import yaml
 
 from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS
-from exo_sim.device import (DriveActuation, DriveSensing, load_device_config,
+from exo_sim.device import (CommandDelay, DriveActuation, DriveSensing, load_device_config,
                             stick_slip_arrays)
 
 DT = 1e-3
@@ -126,6 +127,50 @@ def test_the_current_loop_lag_and_the_saturation():
     # a command beyond the limit is clipped before the loop: it settles at the limit
     ideal = DriveActuation(config(), dt=DT, limits=[120.0] * 10)
     assert ideal.apply([500.0, -500.0] + [1.0] * 8)[:3] == [120.0, -120.0, 1.0]
+
+
+def test_the_command_delay_line_by_hand():
+    """N = 2: u_{k-2}, and zero torque in steps 0 and 1, before any command has arrived."""
+    delay = CommandDelay(steps=2, size=3)
+    commands = [[1.0, 10.0, -1.0], [2.0, 20.0, -2.0], [3.0, 30.0, -3.0], [4.0, 40.0, -4.0],
+                [5.0, 50.0, -5.0]]
+    out = np.array([delay.apply(u) for u in commands])
+    npt.assert_array_equal(out, [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 10.0, -1.0],
+                                 [2.0, 20.0, -2.0], [3.0, 30.0, -3.0]])
+    # no saturation, no lag: any value comes out as it went in, N steps later
+    one = CommandDelay(steps=1, size=1)
+    assert [one.apply([v])[0] for v in (1e6, -3.5, 0.25)] == [0.0, 1e6, -3.5]
+    # N = 0: the commands pass through
+    none = CommandDelay(steps=0, size=2)
+    assert none.apply((7.0, -8.0)) == [7.0, -8.0]
+
+
+def test_the_command_delay_of_one_step_is_the_drives_command_side_delay():
+    """Within the limits and with an ideal current loop, DriveActuation's delay is the same."""
+    rng = np.random.default_rng(5)
+    drive = DriveActuation(config(delay_cycles=1), dt=DT, limits=[120.0] * 10)
+    delay = CommandDelay(steps=1)
+    for _ in range(20):
+        u = rng.uniform(-100.0, 100.0, 10).tolist()
+        assert delay.apply(u) == drive.apply(u)
+
+
+@pytest.mark.parametrize('kwargs, message', [
+    ({'steps': -1}, 'command delay steps: must be >= 0, got -1'),
+    ({'steps': 1.5}, 'command delay steps: expected a whole number, got 1.5'),
+    ({'steps': True}, 'command delay steps: expected a whole number, got True'),
+    ({'steps': 1, 'size': 0}, 'command delay size: must be > 0, got 0'),
+])
+def test_a_bad_command_delay_is_refused(kwargs, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        CommandDelay(**kwargs)
+    with pytest.raises(TypeError):
+        CommandDelay(2)   # keyword-only
+
+
+def test_a_command_delay_refuses_the_wrong_number_of_commands():
+    with pytest.raises(ValueError, match='expected 10 commands, got 9'):
+        CommandDelay(steps=1).apply([0.0] * 9)
 
 
 BAD = [

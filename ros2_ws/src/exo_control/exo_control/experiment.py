@@ -2,9 +2,10 @@
 The paper's experiment in one process: plant + gait + 10 joint controllers at 1 kHz, no DDS.
 
 ``experiment --controller {mfc,nftsmc,mfanftsmc,tde2} --scenario {rehab,paper} --duration S
---switch-at S --out DIR`` runs the lockstep loop below and writes ``DIR/run.mcap`` (every step's
-``/clock``, ``/joint_states``, ``/<joint>/effort_command`` and ``/<joint>/controller_state``, the
-topics and types of the ROS graph, through :mod:`exo_bag`) and ``DIR/metrics.json``.
+--switch-at S [--command-delay N] --out DIR`` runs the lockstep loop below and writes
+``DIR/run.mcap`` (every step's ``/clock``, ``/joint_states``, ``/<joint>/effort_command`` and
+``/<joint>/controller_state``, the topics and types of the ROS graph, through :mod:`exo_bag`)
+and ``DIR/metrics.json``.
 
 One step k (stamp ``k * dt``), the same sequence as the lockstep graph:
 
@@ -12,6 +13,13 @@ One step k (stamp ``k * dt``), the same sequence as the lockstep graph:
 2. evaluate the gait reference at ``t_k``;
 3. each joint controller computes its law from (reference, state) -> torque;
 4. apply the torques and advance the plant one step.
+
+``--command-delay N`` (whole steps, default 0) puts a pure delay line between 3 and 4
+(:class:`exo_sim.device.CommandDelay`): the torques computed in step k from the state of step k
+are applied in step k + N, and in steps 0 .. N-1, before any command has arrived, the plant gets
+zero torque (as the realtime simulator applies to a joint without a command). Nothing else
+changes: the records, the bag's commands and the metrics are the controllers' own commands at
+the step that computed them. N = 0 is the loop above, bit for bit.
 """
 
 from __future__ import annotations
@@ -111,6 +119,9 @@ class Experiment:
         :func:`exo_sim.rig.build_rig`).
     wearer_seed : int
         Seed of the wearer's stride-to-stride variation (the simulator's ``wearer_seed``).
+    command_delay : int
+        Extra command delay, whole steps (>= 0; default 0, none): the command computed in step
+        k is applied in step k + N, zero torque before step N (module docstring).
 
     """
 
@@ -119,7 +130,8 @@ class Experiment:
                  switch_at: Optional[float] = DEFAULT_SWITCH_AT, body_mass: float = 75.0,
                  body_height: float = 1.75, gains_path=None, actuator_config=None,
                  gait_config=None, blend: Optional[str] = None, gain_overrides=None,
-                 device_config=None, wearer_config=None, wearer_seed: int = 0):
+                 device_config=None, wearer_config=None, wearer_seed: int = 0,
+                 command_delay: int = 0):
         from exo_control.laws import controller_names
         if controller not in controller_names():
             raise ExperimentError(f'--controller: unknown controller {controller!r}; '
@@ -129,6 +141,10 @@ class Experiment:
                                   f'got {duration!r}')
         if switch_at is not None and not (math.isfinite(switch_at) and switch_at >= 0):
             raise ExperimentError(f'--switch-at: must be >= 0 seconds, got {switch_at!r}')
+        if isinstance(command_delay, bool) or not isinstance(command_delay, int) \
+                or command_delay < 0:
+            raise ExperimentError(f'--command-delay: expected a whole number of steps >= 0, '
+                                  f'got {command_delay!r}')
         from exo_description.scenario import ScenarioError, load_scenario
         try:
             self.scenario = load_scenario(scenario)
@@ -142,6 +158,10 @@ class Experiment:
         self.duration = float(duration)
         self.switch_at = switch_at
         self.steps = int(round(self.duration * 1e9 / STEP_NS))
+        if command_delay and command_delay >= self.steps:
+            raise ExperimentError(f'--command-delay: {command_delay} steps is not shorter than '
+                                  f'the run ({self.steps} steps): no command would arrive')
+        self.command_delay = int(command_delay)
         self.dt = STEP_NS / 1e9
         try:
             self.gait = build_gait(switch_at, gait_config=gait_config, blend=blend)
@@ -205,13 +225,18 @@ class Experiment:
         emit = None
         rig = self.rig
         if writer is not None:
-            emit = _BagEmitter(writer, {'scenario': self.scenario.name,
-                                        'controller': self.controller,
-                                        'gains_file': os.fspath(self.gains_path)},
-                               truth=rig.emulated, wearer=rig.wearer)
+            custom = {'scenario': self.scenario.name, 'controller': self.controller,
+                      'gains_file': os.fspath(self.gains_path)}
+            if self.command_delay:
+                custom['command_delay_steps'] = str(self.command_delay)
+            emit = _BagEmitter(writer, custom, truth=rig.emulated, wearer=rig.wearer)
         plant, gait = self.plant, self.gait
         sensing = rig.sensing
         wearer = rig.wearer
+        delay = None
+        if self.command_delay:
+            from exo_sim.device import CommandDelay
+            delay = CommandDelay(steps=self.command_delay, size=len(joints))
         self.true_q = true_q = np.empty((self.steps, len(ALL_JOINTS)))
         self.true_qdot = true_qdot = np.empty((self.steps, len(ALL_JOINTS)))
         wall0 = time.perf_counter()
@@ -240,7 +265,7 @@ class Experiment:
             if emit is not None:
                 emit.step(stamp, state, q, qdot, joints, recs,
                           plant.wearer_torque if wearer is not None else None)
-            plant.step(taus)
+            plant.step(taus if delay is None else delay.apply(taus))
             if progress is not None and (k + 1) % report_every == 0:
                 progress(k + 1, time.perf_counter() - wall0)
         self.wall_s = time.perf_counter() - wall0
@@ -329,6 +354,7 @@ def compute_metrics(exp: Experiment, records) -> dict:
         'switch_at_s': exp.switch_at if exp.switch_at is not None else None,
         'steps': exp.steps,
         'dt_s': exp.dt,
+        'command_delay_steps': exp.command_delay,
         'joints': body['joints'],
         'feet': body['feet'],
         'wall_s': wall,
@@ -375,8 +401,28 @@ def _parser() -> argparse.ArgumentParser:
                         help="seed of the wearer's stride-to-stride variation (default 0)")
     parser.add_argument('--blend', choices=('printed', 'smooth'), default=None,
                         help='transient blend of eq. (25) (default: the gait YAML)')
+    parser.add_argument('--command-delay', default='0', metavar='N',
+                        help='extra command delay, whole 1 ms steps (default 0): the command '
+                             'of step k is applied at step k + N, zero torque before step N')
     parser.add_argument('--quiet', action='store_true', help='no progress lines')
     return parser
+
+
+def parse_command_delay(text: str) -> int:
+    """
+    Return the ``--command-delay`` value: a whole number of steps >= 0.
+
+    Raises
+    ------
+    ExperimentError
+        Anything else (one line naming the option).
+
+    """
+    word = text.strip() if isinstance(text, str) else ''
+    if not (word.isdigit() and word.isascii()):
+        raise ExperimentError(f'--command-delay: expected a whole number of steps >= 0, got '
+                              f'{text!r}')
+    return int(word)
 
 
 def _prepare_out(out: str, overwrite: bool, want_bag: bool) -> Path:
@@ -402,13 +448,14 @@ def main(args=None) -> int:
     parser = _parser()
     ns = parser.parse_args(args)
     try:
+        command_delay = parse_command_delay(ns.command_delay)
         out = _prepare_out(ns.out, ns.overwrite, not ns.no_bag)
         exp = Experiment(controller=ns.controller, scenario=ns.scenario, duration=ns.duration,
                          switch_at=None if ns.no_switch else ns.switch_at,
                          body_mass=ns.mass, body_height=ns.height, gains_path=ns.gains,
                          actuator_config=ns.actuators, gait_config=ns.gait, blend=ns.blend,
                          device_config=ns.device, wearer_config=ns.wearer,
-                         wearer_seed=ns.wearer_seed)
+                         wearer_seed=ns.wearer_seed, command_delay=command_delay)
     except ExperimentError as exc:
         print(f'experiment: error: {exc}', file=sys.stderr)
         return 2
@@ -443,7 +490,9 @@ def summary_table(metrics: dict) -> str:
     """Return a short plain-text summary of a metrics.json."""
     lines = [f"controller {metrics['controller']}, scenario {metrics.get('scenario', '?')}: "
              f"{metrics['duration_s']:.2f} s sim, "
-             f"wall {metrics['wall_s']:.2f} s, real-time factor {metrics['rtf']:.2f}",
+             f"wall {metrics['wall_s']:.2f} s, real-time factor {metrics['rtf']:.2f}"
+             + (f", command delay {metrics['command_delay_steps']} step(s)"
+                if metrics.get('command_delay_steps') else ''),
              f"{'joint':<16}{'max|e| rad':>12}{'rms e rad':>12}{'max|tau| Nm':>13}"
              f"{'TV(tau)/s':>12}"]
     for joint, m in metrics['joints'].items():

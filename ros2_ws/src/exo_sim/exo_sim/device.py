@@ -21,6 +21,8 @@ velocity), which :class:`exo_sim.plant.ExoPlant` integrates (``stick_slip=``).
 :class:`DriveSensing` turns the plant's true state into what the controllers read;
 :class:`DriveActuation` turns their commands into the torque the joints get. Both keep state
 (one call per step, in step order), so a run is as deterministic as the plant.
+:class:`CommandDelay` is a pure delay line of whole steps on the commands, no device
+(the in-process experiment's ``--command-delay``: the transport delay of a realtime loop).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, finite_number
 from exo_sim.config_source import config_file, joint_section, mapping_fields, read_mapping
 
 __all__ = ['DriveDevice', 'DeviceConfig', 'load_device_config', 'DriveSensing',
-           'DriveActuation', 'stick_slip_arrays', 'ENCODER_BITS_RANGE']
+           'DriveActuation', 'CommandDelay', 'stick_slip_arrays', 'ENCODER_BITS_RANGE']
 
 PathLike = Union[str, Path]
 
@@ -330,3 +332,61 @@ class DriveActuation:
             out.append(u + (start - u) * self._mean[i])
             self._torque[i] = u + (start - u) * self._decay[i]
         return out
+
+
+class CommandDelay:
+    """
+    A pure delay line on the commands: the command of step k is applied at step k + N.
+
+    Per step k, ``apply(u_k)`` returns ``u_{k-N}``; before step N, when no command has
+    arrived yet, zero torque (what :class:`DriveActuation` gives before its first command, and
+    what the realtime simulator applies to a joint without a command: safe torque off). Nothing
+    else: no saturation, no lag. With ``steps`` 0 the commands pass through unchanged.
+
+    Parameters
+    ----------
+    steps : int
+        The delay N, whole steps (cycles), >= 0.
+    size : int
+        Commands per step (> 0), e.g. the 10 actuated joints.
+
+    Raises
+    ------
+    ValueError
+        ``steps`` or ``size`` not a whole number in range.
+
+    """
+
+    def __init__(self, *, steps: int, size: int = len(ACTUATED_JOINTS)) -> None:
+        self.steps = _integer(steps, 'command delay steps')
+        if self.steps < 0:
+            raise ValueError(f'command delay steps: must be >= 0, got {self.steps}')
+        self.size = _integer(size, 'command delay size')
+        if self.size < 1:
+            raise ValueError(f'command delay size: must be > 0, got {self.size}')
+        zero = (0.0,) * self.size
+        self._line = deque([zero] * self.steps, maxlen=self.steps + 1)
+
+    def apply(self, commands: Sequence[float]) -> list:
+        """
+        Return the commands to apply at this step for the commands of this step (call once).
+
+        Parameters
+        ----------
+        commands : sequence of float
+            This step's commands, ``size`` values.
+
+        Raises
+        ------
+        ValueError
+            Not ``size`` values.
+
+        """
+        if len(commands) != self.size:
+            raise ValueError(f'command delay: expected {self.size} commands, got '
+                             f'{len(commands)}')
+        if self.steps == 0:
+            return list(commands)
+        line = self._line
+        line.append(tuple(float(u) for u in commands))
+        return list(line[0])
