@@ -89,6 +89,56 @@ def test_written_gains_file_loads_and_gives_the_law_exactly_the_parameters(tmp_p
     assert gains_for(other, 'left_hip_fe', table) == gains_for(other, 'left_hip_fe', table3)
 
 
+def test_delays_are_distinct_whole_steps_in_ascending_order():
+    assert tune.parse_delays('0') == tune.DEFAULT_DELAYS == (0,)
+    assert tune.parse_delays('3, 0,1 ,2') == (0, 1, 2, 3)
+    assert tune.parse_delays((2, 1)) == (1, 2)
+    for bad in ('', '0,', '1.5', '+1', '1001', 'two', (True,), ()):
+        with pytest.raises(tune.TuneError, match='--delays: expected'):
+            tune.parse_delays(bad)
+
+
+def _spec(delays=None, law='mfc'):
+    spec = {'law': law, 'scenario': 'rehab', 'start_gains': str(table3_gains_path()),
+            'params': tune.start_values(law, load_gains(table3_gains_path())),
+            'duration': 0.4, 'switch_at': 0.2}
+    if delays is not None:
+        spec['delays'] = delays
+    return spec
+
+
+def test_a_robust_trial_scores_the_worst_of_its_delays():
+    nominal = tune.run_trial(_spec())
+    assert nominal['status'] == 'ok' and 'per_delay' not in nominal
+    assert tune.run_trial(_spec((0,)))['objective'] == nominal['objective']
+    robust = tune.run_trial(_spec((0, 2, 3)))
+    assert robust['status'] == 'ok'
+    per_delay = robust['per_delay']
+    assert list(per_delay) == ['0', '2', '3']
+    # delay 0 is the nominal trial, bit for bit
+    assert per_delay['0'] == {k: nominal[k] for k in ('objective',) + tune.TERMS}
+    # the delays change the run, and the trial is scored by the worst one, with its terms
+    assert len({v['objective'] for v in per_delay.values()}) == 3
+    worst = max(per_delay, key=lambda d: per_delay[d]['objective'])
+    assert robust['worst_delay'] == int(worst)
+    assert robust['objective'] == per_delay[worst]['objective'] == max(
+        v['objective'] for v in per_delay.values())
+    assert {k: robust[k] for k in tune.TERMS} == {k: per_delay[worst][k] for k in tune.TERMS}
+    assert tune.objective_value(**{k: robust[k] for k in tune.TERMS}) == robust['objective']
+
+
+def test_a_robust_trial_fails_when_one_delay_fails():
+    # Table 3's mfc holds 3 steps of delay in this short run, but not 6
+    result = tune.run_trial(_spec((0, 6)))
+    assert result['status'] == 'fail' and result['objective'] is None
+    assert result['reason'] == ('command delay 6 step(s): right_ankle_fe outside its joint '
+                                'limits at t = 0.400 s')
+    # a delay the experiment refuses (not shorter than the 400-step run) fails the trial too
+    result = tune.run_trial(_spec((0, 400)))
+    assert result['status'] == 'fail'
+    assert result['reason'].startswith('command delay 400 step(s): --command-delay: 400 steps')
+
+
 def _free_port():
     with socket.socket() as s:
         s.bind(('127.0.0.1', 0))
@@ -111,6 +161,12 @@ def _tune(tmp_path, *extra, law='mfc'):
      '--duration'),
     (['--controller', 'mfc', '--trials', '2', '--seed', '1', '--out', 'x', '--start',
       'missing.yaml'], 'missing.yaml does not exist'),
+    (['--controller', 'mfc', '--trials', '2', '--seed', '1', '--out', 'x', '--delays', '0,x'],
+     "--delays: expected comma-separated whole numbers of steps, 0 to 1000, got '0,x'"),
+    (['--controller', 'mfc', '--trials', '2', '--seed', '1', '--out', 'x', '--delays', '-1'],
+     '--delays: expected comma-separated whole numbers'),
+    (['--controller', 'mfc', '--trials', '2', '--seed', '1', '--out', 'x', '--delays', '1,0,1'],
+     "--delays: 1 is given twice in '1,0,1'"),
 ])
 def test_usage_errors_exit_2_with_one_line(tmp_path, capsys, monkeypatch, args, word):
     monkeypatch.chdir(tmp_path)
@@ -164,6 +220,43 @@ def test_same_seed_gives_the_same_best_and_resume_continues(tmp_path, capsys):
     best = min((r for r in rows_a if r['status'] == 'ok'), key=lambda r: float(r['objective']))
     assert summary['best']['trial'] == int(best['trial'])
     assert math.isclose(summary['best']['objective'], float(best['objective']))
+
+
+@pytest.mark.slow
+def test_a_delay_robust_tune_writes_the_delays_and_their_figures(tmp_path):
+    short = ('--duration', '0.4', '--switch-at', '0.2', '--workers', '1', '--start', 'table3')
+    assert tune.main(_tune(tmp_path, '--trials', '2', '--delays', '2,0', *short)) == 0
+    out = tmp_path / 'out'
+    rows = _rows(out / 'trials.csv')
+    assert [r['trial'] for r in rows] == ['0', '1']
+    columns = list(rows[0])
+    n = len(tune.CSV_COLUMNS) + len(tune.parameter_names('mfc')) + len(tune.EXTRA_COLUMNS)
+    # the columns of a nominal tune, then the worst delay and every delay's figures
+    assert columns[:7] == list(tune.CSV_COLUMNS) and columns[n - 1] == 'max_joint_error_rad'
+    assert columns[n:] == tune.delay_columns((0, 2)) and columns[n] == 'worst_delay'
+    assert 'delay2.max_ankle_error_m' in columns
+    for r in rows:
+        if r['status'] != 'ok':
+            continue
+        per = {d: float(r[f'delay{d}.objective']) for d in (0, 2)}
+        assert float(r['objective']) == max(per.values()) == per[int(r['worst_delay'])]
+        assert r['max_ankle_error_m'] == r[f'delay{r["worst_delay"]}.max_ankle_error_m']
+    # trial 0 at delay 0 is the nominal tune's trial 0 (Table 3), bit for bit
+    nominal = tune.run_trial(_spec())
+    assert float(rows[0]['delay0.objective']) == nominal['objective']
+    header = [ln for ln in (out / 'best.yaml').read_text().splitlines() if ln.startswith('#')]
+    assert header[1].endswith('--delays 0,2 --out DIR')
+    assert 'the worst over the command delays, at ' in header[2]
+    assert any(ln.startswith('# Delay-robust objective: the worst over extra command delays '
+                             'of 0, 2 step(s)') for ln in header)
+    assert sum(ln.startswith(('#   0 step(s): objective', '#   2 step(s): objective'))
+               for ln in header) == 2
+    load_gains(out / 'best.yaml')
+    summary = json.loads((out / 'tune.json').read_text())
+    assert summary['study'] == 'mfc@rehab@delays=0,2' and summary['command_delays'] == [0, 2]
+    assert set(summary['best']['per_delay']) == {'0', '2'}
+    # a robust tune is not continued as a nominal one
+    assert tune.main(_tune(tmp_path, '--trials', '3', '--resume', *short)) == 2
 
 
 #: Relative tolerance of a committed trial re-run on another machine of this kind. With the
@@ -271,3 +364,43 @@ def test_committed_tuned_gains_reproduce_their_best_objective(scenario, law):
                         rel_tol=REPRODUCE_RTOL), (law, tune.objective_value(**terms), best)
     for column, value in terms.items():
         assert math.isclose(value, float(best[column]), rel_tol=REPRODUCE_RTOL), (law, column)
+
+
+#: The committed delay-robust tune (``--delays 0,1,2,3``) of the default scenario and law.
+DELAY_ROBUST = tuned_gains_path('rehab', 'mfanftsmc').with_name('mfanftsmc_delay_robust.yaml')
+
+
+@pytest.mark.slow
+def test_committed_delay_robust_gains_reproduce_every_delay():
+    """
+    The delay-robust gains file, run at each of its tune's command delays, gives each delay's
+    figures of its trials.csv, the worst of them is the header's objective, and its nominal
+    (0-step) max ankle error is the lockstep figure the realtime simulator reads from it.
+    """
+    from exo_control.experiment import compute_metrics, Experiment
+    from exo_sim.tracking import lockstep_figure
+    header = '\n'.join(DELAY_ROBUST.read_text().splitlines()[:12])
+    args = DELAY_ROBUST.read_text().splitlines()[1].split('ros2 run exo_control tune ', 1)[1]
+    delays = tune.parse_delays(args.split('--delays ', 1)[1].split()[0])
+    assert delays == (0, 1, 2, 3)
+    rows = _rows(DELAY_ROBUST.with_suffix('.trials.csv'))
+    best = min((r for r in rows if r['status'] == 'ok'), key=lambda r: float(r['objective']))
+    assert f"best trial {best['trial']}: objective {float(best['objective']):.6g}" in header
+    worst = 0.0
+    for d in delays:
+        with Experiment(controller='mfanftsmc', scenario='rehab', duration=8.0, switch_at=4.0,
+                        gains_path=DELAY_ROBUST, command_delay=d) as exp:
+            terms = tune.objective_terms(compute_metrics(exp, exp.run()))
+        value = tune.objective_value(**terms)
+        assert math.isclose(value, float(best[f'delay{d}.objective']),
+                            rel_tol=REPRODUCE_RTOL), (d, value, best[f'delay{d}.objective'])
+        for column, v in terms.items():
+            assert math.isclose(v, float(best[f'delay{d}.{column}']), rel_tol=REPRODUCE_RTOL), \
+                (d, column)
+        worst = max(worst, value)
+        if d == 0:
+            nominal = terms['max_ankle_error_m']
+    assert math.isclose(worst, float(best['objective']), rel_tol=REPRODUCE_RTOL)
+    figure = lockstep_figure(DELAY_ROBUST)
+    assert figure is not None and (figure.duration_s, figure.switch_at_s) == (8.0, 4.0)
+    assert figure.max_ankle_error_m == pytest.approx(nominal, abs=5e-7)  # the header's 3 decimals

@@ -2,7 +2,7 @@
 Automatic gain search for one law in one scenario: Optuna (seeded TPE) over trials on Ray.
 
 ``tune --controller LAW --scenario S --trials N --seed K --out DIR [--workers W]
-[--address ADDR] [--resume] [--duration D] [--switch-at TS] [--start FILE]``
+[--address ADDR] [--resume] [--duration D] [--switch-at TS] [--start FILE] [--delays N,N,...]``
 
 Each trial is one in-process experiment (:class:`exo_control.experiment.Experiment`: plant,
 gait, 10 controllers, no DDS) with the trial's gains, 8 s with the switch at 4 s by default.
@@ -34,6 +34,13 @@ Objective (the same for every law; lower is better, in millimetre-equivalents)::
   see drift: the hip A/A and E/I (they move the ankle laterally, on x) and the ankle F/E (it
   tilts the sole); a first tune without this term left tde2 with 77 mm of lateral ankle error
   and mfc with 0.075 rad at the ankle F/E.
+
+Delay-robust objective (``--delays 0,1,2,3``; default ``0``, the objective above as it is): each
+trial runs once per extra command delay (:class:`exo_control.experiment.Experiment`'s
+``command_delay``: the command of step k applied at step k + N, zero torque before step N) and
+its objective is the worst of those runs; its terms are the worst run's. trials.csv then ends
+with ``worst_delay`` and, per delay N, ``delayN.objective`` and ``delayN.<term>``; the gains
+file's header names the delays and the best trial's figures at each.
 
 A trial fails (status ``fail``, no objective) when it is unstable: a non-finite state or
 torque, or a joint outside its Table 1 limit ("Limitation" column), checked every 0.1 s of
@@ -79,6 +86,12 @@ EXTRA_COLUMNS = ('max_joint_error_rad',)
 #: Objective weights: mm per m of ankle error, mm per second at the limit, mm per N m/s, mm per
 #: rad of joint error.
 W_ERROR, W_LIMIT, W_TV, W_JOINT = 1000.0, 20.0, 0.002, 100.0
+#: The objective's terms, in the order of ``objective_value``'s arguments.
+TERMS = ('max_ankle_error_m', 'limit_time_s', 'tau_tv_per_s', 'max_joint_error_rad')
+#: Extra command delays of a trial (whole steps) by default: none, the lockstep loop as it is.
+DEFAULT_DELAYS = (0,)
+#: The largest extra command delay a trial may take, steps (1 ms each).
+MAX_DELAY = 1000
 #: Sim seconds between two stability checks of a trial.
 CHECK_EVERY_S = 0.1
 #: Seconds to wait for a Ray cluster address to answer.
@@ -111,6 +124,40 @@ def objective_terms(metrics: Mapping) -> Dict[str, float]:
     joint_err = max(j['max_abs_e'] for j in metrics['joints'].values())
     return {'max_ankle_error_m': float(err), 'limit_time_s': float(limit),
             'tau_tv_per_s': float(tv), 'max_joint_error_rad': float(joint_err)}
+
+
+def parse_delays(text) -> tuple:
+    """
+    Return the ``--delays`` value: the distinct extra command delays, whole steps, ascending.
+
+    Parameters
+    ----------
+    text : str or sequence of int
+        Comma-separated whole numbers of steps, each 0 to :data:`MAX_DELAY`, e.g.
+        ``'0,1,2,3'``.
+
+    Raises
+    ------
+    TuneError
+        An empty list, a value that is not a whole number in range, or a repeated value.
+
+    """
+    items = text.split(',') if isinstance(text, str) else list(text)
+    values = []
+    for item in items:
+        if isinstance(item, str):
+            value = int(item) if item.strip().isdigit() and item.strip().isascii() else None
+        else:
+            value = item if isinstance(item, int) and not isinstance(item, bool) else None
+        if value is None or not 0 <= value <= MAX_DELAY:
+            raise TuneError(f'--delays: expected comma-separated whole numbers of steps, 0 to '
+                            f'{MAX_DELAY}, got {text!r}')
+        if value in values:
+            raise TuneError(f'--delays: {value} is given twice in {text!r}')
+        values.append(value)
+    if not values:
+        raise TuneError('--delays: expected at least one delay')
+    return tuple(sorted(values))
 
 
 # ------------------------------------------------------------------------------ gains files
@@ -201,25 +248,57 @@ def run_trial(spec: Mapping) -> dict:
     """
     Run one trial (in a Ray worker or in-process) and return its result row.
 
-    ``spec``: law, scenario, start_gains (path), params, duration, switch_at.
+    ``spec``: law, scenario, start_gains (path), params, duration, switch_at, and optionally
+    delays (the extra command delays, whole steps, :func:`parse_delays`; default ``(0,)``).
+
+    The trial runs the experiment once per delay (``Experiment(command_delay=N)``), in the
+    order given; its objective is the worst (largest) of theirs, and its terms are those of that
+    run (the first such delay on a tie), so the row's objective is still
+    :func:`objective_value` of its terms. A run that fails fails the trial (the reason names the
+    delay). With any delays but the default ``(0,)`` the row also holds ``worst_delay`` and
+    ``per_delay`` (``str(delay)`` -> objective and terms of that run).
     """
-    import numpy as np
-    from exo_control.experiment import Experiment, ExperimentError, compute_metrics
-    from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, load_joint_limits
     from exo_graph.numerics import blas_core
+    delays = tuple(spec.get('delays', DEFAULT_DELAYS))
     t0 = time.perf_counter()
     result = {'status': 'fail', 'objective': None, 'max_ankle_error_m': None,
               'limit_time_s': None, 'tau_tv_per_s': None, 'max_joint_error_rad': None,
               'reason': ''}
+    runs = {}
+    for delay in delays:
+        run = _run_once(spec, delay)
+        if run['status'] != 'ok':
+            result['reason'] = run['reason'] if delays == DEFAULT_DELAYS else \
+                f'command delay {delay} step(s): {run["reason"]}'
+            if run.get('refused'):   # the law refused the gains: the same at every delay
+                result['wall_s'] = time.perf_counter() - t0
+                return result
+            break
+        runs[delay] = run
+    else:
+        worst = max(delays, key=lambda d: runs[d]['objective'])
+        result.update({k: runs[worst][k] for k in ('objective',) + TERMS}, status='ok')
+        if delays != DEFAULT_DELAYS:
+            result['worst_delay'] = worst
+            result['per_delay'] = {str(d): {k: runs[d][k] for k in ('objective',) + TERMS}
+                                   for d in delays}
+    result['wall_s'] = time.perf_counter() - t0
+    result['blas_core'] = blas_core()
+    return result
+
+
+def _run_once(spec: Mapping, delay: int) -> dict:
+    """One experiment of a trial with ``delay`` steps of extra command delay."""
+    import numpy as np
+    from exo_control.experiment import Experiment, ExperimentError, compute_metrics
+    from exo_description.model import ACTUATED_JOINTS, ALL_JOINTS, load_joint_limits
     try:
         exp = Experiment(controller=spec['law'], scenario=spec['scenario'],
                          duration=spec['duration'], switch_at=spec['switch_at'],
                          gains_path=spec['start_gains'],
-                         gain_overrides=overrides_of(spec['params']))
+                         gain_overrides=overrides_of(spec['params']), command_delay=delay)
     except ExperimentError as exc:
-        result['reason'] = str(exc)
-        result['wall_s'] = time.perf_counter() - t0
-        return result
+        return {'status': 'fail', 'reason': str(exc), 'refused': True}
     lo, hi = (np.array(b) for b in load_joint_limits().bounds(ACTUATED_JOINTS))
     act = [ALL_JOINTS.index(j) for j in ACTUATED_JOINTS]
     every = max(1, int(round(CHECK_EVERY_S / exp.dt)))
@@ -240,13 +319,10 @@ def run_trial(spec: Mapping) -> dict:
         taus = np.concatenate([r[:, -1] for r in records.values()])
         if not np.all(np.isfinite(taus)):
             raise Unstable('non-finite torque')
-        terms = objective_terms(metrics)
-        result.update(terms, status='ok', objective=objective_value(**terms))
     except Unstable as exc:
-        result['reason'] = str(exc)
-    result['wall_s'] = time.perf_counter() - t0
-    result['blas_core'] = blas_core()
-    return result
+        return {'status': 'fail', 'reason': str(exc)}
+    terms = objective_terms(metrics)
+    return {'status': 'ok', 'objective': objective_value(**terms), **terms}
 
 
 # ------------------------------------------------------------------------------ Ray
@@ -322,6 +398,10 @@ def _parser() -> argparse.ArgumentParser:
                         "the paper's Table 3; 'tuned:SCENARIO' for the law's tuned gains of "
                         "another scenario (default: the scenario's gains of the law, or "
                         'Table 3 when it has none)')
+    p.add_argument('--delays', default='0', metavar='N,N,...',
+                   help='extra command delays, whole 1 ms steps (experiment --command-delay): '
+                        "each trial runs once per delay and scores the worst; default '0' "
+                        '(none), e.g. 0,1,2,3 for gains with a delay margin')
     p.add_argument('--quiet', action='store_true', help='no progress lines')
     return p
 
@@ -352,6 +432,7 @@ def _resolve(ns) -> dict:
         raise TuneError(f'--duration: must be a positive number of seconds, got {ns.duration}')
     if not (math.isfinite(ns.switch_at) and ns.switch_at >= 0):
         raise TuneError(f'--switch-at: must be >= 0, got {ns.switch_at}')
+    delays = parse_delays(ns.delays)
     if ns.start == 'table3':
         start = table3_gains_path()
     elif ns.start is not None and ns.start.startswith('tuned:'):
@@ -383,7 +464,7 @@ def _resolve(ns) -> dict:
     if start.parent.parent.name == 'tuned':   # a tuned file: name its scenario too
         label = f'tuned/{start.parent.name}/{start.name}'
     return {'scenario': scenario, 'start': start, 'start_label': label, 'table': table,
-            'base_doc': base_doc}
+            'base_doc': base_doc, 'delays': delays}
 
 
 def _prepare_out(out: Path, resume: bool) -> None:
@@ -445,7 +526,10 @@ def run_tune(ns) -> int:
     out = Path(ns.out)
     _prepare_out(out, ns.resume)
     law, scenario = ns.controller, resolved['scenario']
+    delays = resolved['delays']
     name = f'{law}@{scenario.name}'
+    if delays != DEFAULT_DELAYS:   # a robust tune is another study: --resume cannot mix them
+        name += f'@delays={",".join(map(str, delays))}'
     study = _study(out, name, ns.seed, ns.resume)
     dists = _distributions(law)
     # trials of an interrupted run that never finished: failed now, and run again
@@ -463,7 +547,7 @@ def run_tune(ns) -> int:
 
     address = ns.address or os.environ.get('RAY_ADDRESS') or None
     spec_base = {'law': law, 'scenario': scenario.name, 'start_gains': str(resolved['start']),
-                 'duration': ns.duration, 'switch_at': ns.switch_at}
+                 'duration': ns.duration, 'switch_at': ns.switch_at, 'delays': delays}
     remaining = ns.trials - len(finished())
     if remaining > 0:
         if not ns.quiet:
@@ -519,6 +603,9 @@ def _drive(ray, study, dists, spec_base, ns, remaining, name, finished):
             for key in ('status', 'max_ankle_error_m', 'limit_time_s', 'tau_tv_per_s',
                         'max_joint_error_rad', 'wall_s', 'reason', 'blas_core'):
                 trial.set_user_attr(key, result.get(key))
+            for key in ('worst_delay', 'per_delay'):   # a delay-robust tune's
+                if key in result:
+                    trial.set_user_attr(key, result[key])
             if result['status'] == 'ok':
                 study.tell(trial, result['objective'])
             else:
@@ -531,6 +618,8 @@ def _drive(ray, study, dists, spec_base, ns, remaining, name, finished):
                 eta = elapsed / done_here * (remaining - done_here)
                 what = (f'objective {result["objective"]:.4g}' if result['status'] == 'ok'
                         else f'failed ({result.get("reason", "")})')
+                if 'worst_delay' in result:
+                    what += f' (worst at a delay of {result["worst_delay"]} step(s))'
                 best_text = (f'best {best.value:.4g} (trial {best.number})' if best
                              else 'no success yet')
                 _say(f'{name}: trial {k}/{total} {what}; {best_text}; ETA {_fmt_eta(eta)}')
@@ -559,6 +648,9 @@ def command_line(ns) -> str:
         parts.append(f'--switch-at {ns.switch_at:g}')
     if ns.start:
         parts.append(f'--start {ns.start}')
+    delays = parse_delays(getattr(ns, 'delays', '0'))
+    if delays != DEFAULT_DELAYS:
+        parts.append(f'--delays {",".join(map(str, delays))}')
     return ' '.join(parts) + ' --out DIR'
 
 
@@ -573,15 +665,47 @@ def _numerics(trials) -> str:
         f'BLAS: OpenBLAS {cores[0]} kernels, not the pinned {PINNED_CORE}')
 
 
+def delay_columns(delays) -> List[str]:
+    """Return the last columns of a delay-robust tune's trials.csv (worst delay, per delay)."""
+    return ['worst_delay'] + [f'delay{d}.{k}' for d in delays for k in ('objective',) + TERMS]
+
+
+def _steps(delays) -> str:
+    return f'{", ".join(map(str, delays))} step(s)'
+
+
+def _figures(figures: Mapping) -> str:
+    """Return the objective's terms of one run in words (gains file headers)."""
+    return (f'max ankle error {1000 * figures["max_ankle_error_m"]:.3f} mm, '
+            f'{figures["limit_time_s"]:.3f} s at the torque limit, '
+            f'torque TV {figures["tau_tv_per_s"]:.4g} N m/s per joint, largest joint '
+            f'error {figures["max_joint_error_rad"]:.4g} rad')
+
+
+def _delay_lines(delays, per_delay: Mapping) -> List[str]:
+    """Return the header lines of a delay-robust tune: the delays, the best trial at each."""
+    lines = [f'Delay-robust objective: the worst over extra command delays of {_steps(delays)} '
+             '(experiment --command-delay N: the command of step k applied at step k + N, zero '
+             'torque before step N). The best trial at each delay:']
+    for d in delays:
+        figures = per_delay.get(str(d))
+        lines.append(f'  {d} step(s): objective {figures["objective"]:.6g} ({_figures(figures)}).'
+                     if figures else f'  {d} step(s): no figures.')
+    return lines
+
+
 def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> None:
     """trials.csv, best.yaml, convergence.png and tune.json from the study."""
     import optuna
     params = parameter_names(law)
+    delays = resolved.get('delays', DEFAULT_DELAYS)
+    robust = delays != DEFAULT_DELAYS
     trials = sorted((t for t in study.trials if 'status' in t.user_attrs),
                     key=lambda t: t.number)
     with open(out / TRIALS_CSV, 'w', newline='', encoding='utf-8') as stream:
         writer = csv.writer(stream)
-        writer.writerow(list(CSV_COLUMNS) + params + list(EXTRA_COLUMNS))
+        writer.writerow(list(CSV_COLUMNS) + params + list(EXTRA_COLUMNS)
+                        + (delay_columns(delays) if robust else []))
         for t in trials:
             ok = t.state == optuna.trial.TrialState.COMPLETE
             row = [t.number, 'ok' if ok else 'fail', repr(t.value) if ok else '']
@@ -592,12 +716,23 @@ def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> 
             for key in EXTRA_COLUMNS:
                 value = t.user_attrs.get(key)
                 row.append('' if value is None else repr(float(value)))
+            if robust:
+                worst = t.user_attrs.get('worst_delay')
+                row.append('' if worst is None else str(worst))
+                per_delay = t.user_attrs.get('per_delay') or {}
+                for d in delays:
+                    figures = per_delay.get(str(d)) or {}
+                    row += ['' if figures.get(k) is None else repr(float(figures[k]))
+                            for k in ('objective',) + TERMS]
             writer.writerow(row)
     best = _best(study)
     summary = {'study': name, 'controller': law, 'scenario': resolved['scenario'].name,
                'command': command_line(ns), 'seed': ns.seed, 'trials': len(trials),
                'objective': 'max_ankle_error_mm + 20 mm/s * limit_time_s + '
-                            '0.002 mm s/(N m) * tau_tv_per_s + 100 mm/rad * max_joint_error_rad',
+                            '0.002 mm s/(N m) * tau_tv_per_s + 100 mm/rad * max_joint_error_rad'
+                            + (f'; the worst over the command delays {_steps(delays)}'
+                               if robust else ''),
+               'command_delays': list(delays),
                'start_gains': str(resolved['start']),
                'numerics': _numerics(trials),
                'blas_cores': sorted({t.user_attrs['blas_core'] for t in trials
@@ -609,16 +744,16 @@ def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> 
             f'tuner (exo_control.tune).',
             f'Command: {command_line(ns)}',
             f'Seed {ns.seed}, {len(trials)} trials; best trial {best.number}: objective '
-            f'{best.value:.6g} (max ankle error '
-            f'{1000 * best.user_attrs["max_ankle_error_m"]:.3f} mm, '
-            f'{best.user_attrs["limit_time_s"]:.3f} s at the torque limit, '
-            f'torque TV {best.user_attrs["tau_tv_per_s"]:.4g} N m/s per joint, largest joint '
-            f'error {best.user_attrs["max_joint_error_rad"]:.4g} rad).',
+            f'{best.value:.6g} ('
+            + (f'the worst over the command delays, at {best.user_attrs.get("worst_delay")} '
+               'step(s): ' if robust else '')
+            + f'{_figures(best.user_attrs)}).',
             'Objective: 1000 * max ankle error (m, both feet, D-H x, y and z) + 20 * seconds '
             'at the torque limit (all joints) + 0.002 * torque TV (N m/s, joint mean) + 100 * '
             f'largest joint error (rad); 8 s run with the switch at {ns.switch_at:g} s.'
             if ns.duration == 8.0 else
             f'Objective as above over a {ns.duration:g} s run.',
+            *(_delay_lines(delays, best.user_attrs.get('per_delay') or {}) if robust else []),
             f'Start gains (trial 0 and every gain not searched): {resolved["start_label"]}.',
             f'Numerics: {_numerics(trials)}.',
             f'Written {datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}.',
@@ -630,6 +765,9 @@ def write_outputs(out: Path, study, law: str, resolved: dict, ns, name: str) -> 
                            **{k: best.user_attrs.get(k) for k in
                               ('max_ankle_error_m', 'limit_time_s', 'tau_tv_per_s',
                                'max_joint_error_rad')}}
+        if robust:
+            summary['best']['worst_delay'] = best.user_attrs.get('worst_delay')
+            summary['best']['per_delay'] = best.user_attrs.get('per_delay')
     (out / SUMMARY).write_text(json.dumps(summary, indent=2) + '\n', encoding='utf-8')
     _plot(out / CONVERGENCE, trials, name)
 
