@@ -412,6 +412,9 @@ def run_case(case: str, ns, domain: int, label: str, log_dir: Optional[Path]) ->
                     result['command_age_steps'] = doc.get('command_age_steps', {})
                     result['command_age'] = age_figures(result['command_age_steps'])
                     result['stats_counters'] = doc.get('counters', {})
+                    # the simulator's own tracking (every step against the reference) and its
+                    # ratio to the gains file's lockstep figure (when it judged it)
+                    result['sim_tracking'] = doc.get('tracking') or {}
                 except ValueError as exc:
                     result['stats_error'] = repr(exc)
             else:
@@ -481,6 +484,14 @@ def progress_line(r: dict) -> str:
                          f'{c.get("jitter_p50_us")}/{c.get("jitter_p99_us")} us, overruns '
                          f'{_fmt(c.get("overruns"), ".0f")}, late '
                          f'{_fmt(c.get("late_commands"), ".0f")}')
+        age = r.get('command_age') or {}
+        if age:
+            parts.append(f'commands <= 1 step old {age["share_le_1"]:.2%} (max {age["max"]})')
+        st = r.get('sim_tracking') or {}
+        if st.get('max_ankle_error_mm') is not None:
+            parts.append(f'sim tracking {st["max_ankle_error_mm"]:.2f} mm'
+                         + (f' (x{st["tracking_ratio"]:.2f} lockstep)'
+                            if st.get('tracking_ratio') is not None else ''))
         v = r.get('verdict')
         parts.append('no verdict line' if not v else
                      ('under control' if v['ok'] else 'NOT under control'))
@@ -550,6 +561,11 @@ def summarize(results: List[dict]) -> dict:
                 s[key + '_all'] = [c.get(key) for c in counters]
             s['worst_off_fraction'] = _median([r.get('worst_off_fraction') for r in runs])
             s['command_age'] = [r.get('command_age') or {} for r in runs]
+            s['share_le_1_all'] = [(r.get('command_age') or {}).get('share_le_1') for r in runs]
+            s['share_le_1'] = _median(s['share_le_1_all'])
+            s['sim_ratio_all'] = [(r.get('sim_tracking') or {}).get('tracking_ratio')
+                                  for r in runs]
+            s['sim_ratio'] = _median(s['sim_ratio_all'])
             s['worst_off_fraction_all'] = [r.get('worst_off_fraction') for r in runs]
             verdicts = [r.get('verdict') for r in runs]
             s['under_control'] = sum(bool(v and v['ok']) for v in verdicts)
@@ -609,11 +625,12 @@ def markdown_table(summary: dict, ns, uptimes: Dict[str, str]) -> str:
     out = [f'{ns.duration:g} s of sim time (switch at {ns.switch_at:g} s), default scenario; '
            f'medians over the runs of each case ({ns.repeats} round(s)). '
            f'Start: {uptimes["start"]}; end: {uptimes["end"]}.', '',
-           '| case | fresh cmd fraction | worst joint STO fraction | jitter p50 / p99 (us) | '
+           '| case | fresh cmd fraction | commands <= 1 step old (per run) | simulator\'s '
+           'tracking, x lockstep (per run) | worst joint STO fraction | jitter p50 / p99 (us) | '
            'overruns | under control / runs | max ankle error, report (mm) | x lockstep '
            '(worst foot-axis) | max ankle error, every step (mm) | x lockstep | lost msgs '
            '(per run) | hangs |',
-           '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
+           '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
     for case, s in summary.items():
         rt = ALL_CASES[case][0] == 'realtime'
         rec = ALL_CASES[case][2]
@@ -628,6 +645,8 @@ def markdown_table(summary: dict, ns, uptimes: Dict[str, str]) -> str:
         cells = [
             f'`{case}`',
             _fmt(s.get('fresh_command_fraction'), '.3f') if rt else '–',
+            _list(s.get('share_le_1_all', []), '.2%') if rt else '–',
+            _list(s.get('sim_ratio_all', []), '.2f') if rt else '–',
             _fmt(s.get('worst_off_fraction'), '.2%') if rt else '–',
             (f'{_fmt(s.get("jitter_p50_us"), ".0f")} / {_fmt(s.get("jitter_p99_us"), ".0f")}'
              if rt else '–'),

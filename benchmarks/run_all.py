@@ -42,6 +42,8 @@ LOCKSTEP = (('composed/bare', 'lockstep graph / bare pattern (steps/s)', '>= 1.0
             ('main_job/composed_record', 'main job / the same launch without it', '>= 0.9'))
 #: CPU of the composed graph at 1 kHz (simulator + gait node + controllers), cores.
 CPU_TARGET = 1.0
+#: CPU of the recorder beside the realtime graph, cores.
+RECORDER_CPU_TARGET = 0.2
 
 
 def _run(argv: List[str], log) -> int:
@@ -85,10 +87,19 @@ def summary_table(graph: dict, rt: dict, machine: dict) -> str:
                    f'{_fmt(s.get("fresh_command_fraction"), ".2%")}, '
                    f'{_fmt(s.get("worst_off_fraction"), ".2%")}, '
                    f'{_fmt(s.get("jitter_p99_us"), ".0f")} us | >= 99 %, <= 1 %, <= 1000 us |')
+        shares = ', '.join(_fmt(v, '.2%') for v in s.get('share_le_1_all', []))
+        out.append(f'| {label}: commands at most 1 step old, of joint-steps (per run) | '
+                   f'{_fmt(s.get("share_le_1"), ".2%")} ({shares}) | >= 99 % |')
+        ratios = ', '.join(_fmt(v, '.2f') for v in s.get('sim_ratio_all', []))
+        out.append(f"| {label}: max ankle error / lockstep's, the simulator's every-step "
+                   f'figure (per run) | {_fmt(s.get("sim_ratio"), ".2f")} ({ratios}) | '
+                   '<= 1.25 (the verdict: <= 1.5) |')
         out.append(f'| {label}: graph CPU, cores (per run; per process) | '
                    f'{_fmt(s.get("cpu_graph"), ".2f")} '
                    f'({", ".join(_fmt(v, ".2f") for v in s.get("cpu_graph_all", []))}; '
-                   f'{parts}) | <= {CPU_TARGET:g} |')
+                   f'{parts}) | <= {CPU_TARGET:g}'
+                   + (f' (recorder <= {RECORDER_CPU_TARGET:g})' if case == 'realtime_record'
+                      else '') + ' |')
         if case == 'realtime_record':
             runs = [r for r in rt.get('runs', []) if r.get('case') == case]
             step = [_lost(r, per_step=True) for r in runs]
