@@ -30,8 +30,9 @@ and the commands (:func:`exo_graph.qos.joint_states_qos`): in realtime, best eff
 where not permitted), with the garbage collector disabled; its Fast DDS shared-memory receive
 threads, which take each state off the transport and wake the executor, run at SCHED_FIFO
 ``rt_receive_priority`` (82) on the same CPUs: at the default scheduler they waited behind
-every ordinary thread of the machine (a recorder compressing a chunk), and on the AMD EPYC
-machine 15-17 % of the commands were two or more steps old.
+every ordinary thread of the machine (a recorder compressing a chunk); with that and the gait
+node above the controllers, 15-17 % of the commands were two or more steps old on the AMD EPYC
+machine.
 
 Parameters come from the law's declaration: ``gain_<key>`` (lower-cased) for every key of the
 law's gains (:meth:`exo_control.laws.JointController.gain_parameters`, i.e. its ``gains_type``
