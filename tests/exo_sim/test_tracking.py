@@ -60,7 +60,6 @@ def test_joint_and_ankle_errors_are_the_largest_over_the_steps():
     npt.assert_allclose(f.joint_errors_rad['right_hip_fe'], 0.02, rtol=1e-12)
     assert f.joint_errors_rad['left_hip_aa'] == 0.0
     # the ankle error is FK(q) - FK(q_d) of each leg, the largest |x|, |y| or |z|
-    ref = np.array([REF[ACTUATED_JOINTS.index(f'left_{j}')] for j in ACTUATED_LEG_JOINTS])
     expected = 0.0
     for side, joint, off in (('left', 'left_knee_fe', -0.03), ('right', 'right_hip_fe', 0.02),
                              ('left', 'left_knee_fe', 0.01)):
@@ -70,7 +69,6 @@ def test_joint_and_ankle_errors_are_the_largest_over_the_steps():
         q[0, names.index(joint)] += off
         err = kinematics.ankle_positions(DH[side], q) - kinematics.ankle_positions(DH[side], q_d)
         expected = max(expected, float(np.max(np.abs(err))))
-    assert ref.shape == (5,)
     npt.assert_allclose(f.max_ankle_error_m, expected, rtol=1e-12)
     assert f.max_ankle_error_m > 0.005  # 30 mrad at the knee moves the ankle by centimetres
 

@@ -87,8 +87,8 @@ from exo_bag.writer import BagWriter, check_output
 from exo_graph import realtime
 from exo_graph.codecs import decode_clock
 from exo_graph.contract import STEPPING_MODES
-from exo_graph.runtime import (check_exposure, DdsProfileError, init_rclpy, log_outcome,
-                               quiet_when_stdout_closed)
+from exo_graph.runtime import (check_exposure, DdsProfileError, declare_realtime, init_rclpy,
+                               log_outcome, quiet_when_stdout_closed)
 from exo_graph.throttle import Throttle
 
 #: Subscription template: deep keep-last queue; reliability/durability adapted to the offers.
@@ -215,14 +215,9 @@ class Recorder(Node):
             raise ValueError(f'parameter mode: {self.mode!r} is not one of '
                              f'{", ".join(STEPPING_MODES)}')
         #: realtime: SCHED_FIFO priorities of the writing thread and the DDS receive threads
-        self.rt = {}
-        for name, key in (('rt_priority', 'priority'),
-                          ('rt_receive_priority', 'receive_priority')):
-            self.declare_parameter(name, REALTIME_PRIORITY)
-            value = self.get_parameter(name).value
-            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 99:
-                raise ValueError(f'parameter {name}: expected 0..99, got {value!r}')
-            self.rt[key] = value
+        self.rt = declare_realtime(self, priority=REALTIME_PRIORITY, cpus=None,
+                                   what='the writing thread',
+                                   receive_priority=REALTIME_PRIORITY)
         output = self.get_parameter('output').value or default_output()
         try:
             topics = list(self.get_parameter('topics').value or [])

@@ -68,7 +68,7 @@ def declare_scenario(node, what: str):
         raise ValueError(f'parameter scenario: {exc}') from None
 
 
-def declare_realtime(node, *, priority: int, cpus: Sequence[int], what: str,
+def declare_realtime(node, *, priority: int, cpus: Optional[Sequence[int]], what: str,
                      lock_memory: Optional[bool] = None,
                      receive_priority: Optional[int] = None) -> dict:
     """
@@ -81,8 +81,8 @@ def declare_realtime(node, *, priority: int, cpus: Sequence[int], what: str,
         ``lock_memory``).
     priority : int
         Default SCHED_FIFO priority (0: none).
-    cpus : sequence of int
-        Default CPUs.
+    cpus : sequence of int or None
+        Default CPUs; None: no such parameter (the threads may run on any CPU).
     what : str
         What the settings apply to (``'the stepping thread'``), for the descriptions.
     lock_memory : bool, optional
@@ -106,10 +106,11 @@ def declare_realtime(node, *, priority: int, cpus: Sequence[int], what: str,
     from rcl_interfaces.msg import ParameterDescriptor
     node.declare_parameter('rt_priority', int(priority), ParameterDescriptor(
         description=f'realtime mode: SCHED_FIFO priority of {what} (0: none)'))
-    node.declare_parameter('cpus', [int(c) for c in cpus], ParameterDescriptor(
-        description=f'realtime mode: CPUs {what} may run on ([]: any)'))
-    out = {'priority': int(node.get_parameter('rt_priority').value),
-           'cpus': [int(c) for c in node.get_parameter('cpus').value]}
+    out = {'priority': int(node.get_parameter('rt_priority').value)}
+    if cpus is not None:
+        node.declare_parameter('cpus', [int(c) for c in cpus], ParameterDescriptor(
+            description=f'realtime mode: CPUs {what} may run on ([]: any)'))
+        out['cpus'] = [int(c) for c in node.get_parameter('cpus').value]
     if not 0 <= out['priority'] <= 99:
         raise ValueError(f'parameter rt_priority: expected 0..99, got {out["priority"]}')
     if lock_memory is not None:

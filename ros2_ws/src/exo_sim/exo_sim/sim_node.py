@@ -462,13 +462,14 @@ class SimNode(Node):
                 except ValueError as exc:
                     path, note = '', f'no gains file: {exc}'
             figure = lockstep_figure(path) if path else None
+            changed = self._tuned_differs()
             if path and figure is None:
                 note = f'{path} states no lockstep figure; set tracking_baseline'
             elif figure is not None and not self.duration:
                 note = 'a run until stopped has no lockstep figure; set tracking_baseline'
-            elif figure is not None and self._tuned_differs():
+            elif figure is not None and changed:
                 note = (f"the gains file's lockstep figure holds for the scenario as tuned; "
-                        f'this run changes {", ".join(self._tuned_differs())}; set '
+                        f'this run changes {", ".join(changed)}; set '
                         'tracking_baseline')
             elif figure is not None and not figure.holds_for(self.duration, switch_at):
                 when = (f'the switch at {switch_at:g} s' if switch_at >= 0
